@@ -1,0 +1,149 @@
+"""Policy commands and show-function commands: the signals between engine and onboard.
+
+``StandCommand`` is the paper's g_perp, ``WalkCommand`` its g_peri, and
+``ShowCommand`` the show-function command nu. Each declares its ranges: the
+engine clamps to them, the onboard side clamps again (it is the authority),
+the training environments sample uniformly from them and the policy files
+record them.
+
+Orientation offsets are ZYX Euler angles stored as (roll, pitch, yaw), in
+radians, expressed in path-frame coordinates. Heights are metres above the
+ground. Head commands are offsets from the nominal configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import astuple, dataclass, fields
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Range:
+    lower: float
+    upper: float
+    default: float = 0.0
+
+    def clamp(self, x: float) -> float:
+        return float(min(max(x, self.lower), self.upper))
+
+
+class _Vector:
+    """Shared behaviour of the command dataclasses: ranges, clamping, array form."""
+
+    RANGES: dict[str, Range] = {}
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
+
+    @classmethod
+    def lower(cls) -> np.ndarray:
+        return np.array([cls.RANGES[n].lower for n in cls.names()])
+
+    @classmethod
+    def upper(cls) -> np.ndarray:
+        return np.array([cls.RANGES[n].upper for n in cls.names()])
+
+    @classmethod
+    def default(cls):
+        return cls(*(cls.RANGES[n].default for n in cls.names()))
+
+    @classmethod
+    def from_array(cls, values) -> "_Vector":
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if values.shape[0] != len(cls.names()):
+            raise ValueError(f"{cls.__name__} needs {len(cls.names())} values, got {values.shape[0]}")
+        return cls(*(float(v) for v in values))
+
+    def to_array(self) -> np.ndarray:
+        return np.array(astuple(self), dtype=float)
+
+    def clamped(self):
+        """A copy inside the declared ranges; a non-finite value becomes the default."""
+        out = []
+        for name, value in zip(self.names(), astuple(self)):
+            r = self.RANGES[name]
+            out.append(r.clamp(value) if np.isfinite(value) else r.default)
+        return type(self)(*out)
+
+    def is_within_ranges(self) -> bool:
+        a = self.to_array()
+        return bool(np.all(np.isfinite(a)) and np.all(a >= self.lower()) and np.all(a <= self.upper()))
+
+
+_HEAD_RANGES = {
+    "head_height": Range(-0.10, 0.05),  # m, offset from nominal
+    "head_roll": Range(-0.4, 0.4),
+    "head_pitch": Range(-0.7, 0.7),  # positive looks down
+    "head_yaw": Range(-1.2, 1.2),  # positive looks left
+}
+
+
+@dataclass(frozen=True)
+class StandCommand(_Vector):
+    """g_perp = (dh_head, dtheta_head, h_torso, theta_torso)."""
+
+    head_height: float = 0.0
+    head_roll: float = 0.0
+    head_pitch: float = 0.0
+    head_yaw: float = 0.0
+    torso_height: float = 0.34
+    torso_roll: float = 0.0
+    torso_pitch: float = 0.0
+    torso_yaw: float = 0.0
+
+    RANGES = {
+        **_HEAD_RANGES,
+        "torso_height": Range(0.25, 0.36, 0.34),
+        "torso_roll": Range(-0.2, 0.2),
+        "torso_pitch": Range(-0.25, 0.35),  # positive pitches forward
+        "torso_yaw": Range(-0.45, 0.45),
+    }
+
+
+@dataclass(frozen=True)
+class WalkCommand(_Vector):
+    """g_peri = (dh_head, dtheta_head, v_xy, omega) in path coordinates."""
+
+    head_height: float = 0.0
+    head_roll: float = 0.0
+    head_pitch: float = 0.0
+    head_yaw: float = 0.0
+    vx: float = 0.0
+    vy: float = 0.0
+    yaw_rate: float = 0.0
+
+    RANGES = {
+        **_HEAD_RANGES,
+        "vx": Range(-0.3, 0.7),  # m/s
+        "vy": Range(-0.4, 0.4),  # m/s, positive to the left
+        "yaw_rate": Range(-1.8, 1.8),  # rad/s, positive turns left
+    }
+
+
+@dataclass(frozen=True)
+class ShowCommand(_Vector):
+    """nu: antenna angles (rad), eye RGB (0..1), eye radii and lamp brightness (0..1 = 0..100 %)."""
+
+    left_antenna: float = 0.0
+    right_antenna: float = 0.0
+    left_eye_r: float = 0.3
+    left_eye_g: float = 0.8
+    left_eye_b: float = 1.0
+    right_eye_r: float = 0.3
+    right_eye_g: float = 0.8
+    right_eye_b: float = 1.0
+    left_eye_radius: float = 1.0
+    right_eye_radius: float = 1.0
+    lamp: float = 0.0
+
+    RANGES = {
+        "left_antenna": Range(-1.5, 1.0),
+        "right_antenna": Range(-1.5, 1.0),
+        **{f"{side}_eye_{c}": Range(0.0, 1.0, d)
+           for side in ("left", "right") for c, d in (("r", 0.3), ("g", 0.8), ("b", 1.0))},
+        "left_eye_radius": Range(0.0, 1.0, 1.0),
+        "right_eye_radius": Range(0.0, 1.0, 1.0),
+        "lamp": Range(0.0, 1.0, 0.0),
+    }
