@@ -21,13 +21,24 @@ class ModelError(ValueError):
     """The MJCF does not match the robot description."""
 
 
-def load_spec(path: Path | str = MODEL_PATH, robot: RobotDescription = ROBOT) -> mujoco.MjSpec:
-    """The model spec with the description's joint ranges, armature and motors applied."""
+FIXED_BASE_HEIGHT = 0.45  # m: torso height when welded to the world, feet clear of the floor
+
+
+def load_spec(path: Path | str = MODEL_PATH, robot: RobotDescription = ROBOT,
+              fixed_base: bool = False) -> mujoco.MjSpec:
+    """The model spec with the description's joint ranges, armature and motors applied.
+
+    ``fixed_base`` removes the free joint and hangs the torso in the air (bench tests).
+    """
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"{path}: robot model not found")
     spec = mujoco.MjSpec.from_file(str(path))
     spec.option.timestep = 1.0 / LOWLEVEL_RATE_HZ
+    if fixed_base:
+        torso = spec.body(robot.torso_body)
+        spec.delete(spec.joint("root"))
+        torso.pos = [0.0, 0.0, FIXED_BASE_HEIGHT]
     for joint in robot.joints:
         mj_joint = spec.joint(joint.name)
         if mj_joint is None:
@@ -50,15 +61,17 @@ def load_spec(path: Path | str = MODEL_PATH, robot: RobotDescription = ROBOT) ->
 def nominal_qpos(model: mujoco.MjModel, robot: RobotDescription = ROBOT) -> np.ndarray:
     """The nominal standing pose: torso at its nominal height, joints at nominal."""
     qpos = model.qpos0.copy()
-    qpos[2] = robot.nominal_torso_height
+    if model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE:
+        qpos[2] = robot.nominal_torso_height
     for joint in robot.joints:
         qpos[model.joint(joint.name).qposadr[0]] = joint.nominal
     return qpos
 
 
-def load_model(path: Path | str = MODEL_PATH, robot: RobotDescription = ROBOT) -> mujoco.MjModel:
+def load_model(path: Path | str = MODEL_PATH, robot: RobotDescription = ROBOT,
+               fixed_base: bool = False) -> mujoco.MjModel:
     """Compile the character model; adds the keyframe ``nominal`` (the standing pose)."""
-    spec = load_spec(path, robot)
+    spec = load_spec(path, robot, fixed_base)
     model = spec.compile()
     key = spec.add_key()
     key.name = "nominal"

@@ -1,0 +1,102 @@
+"""Random disturbance forces and torques (paper, disturbance parameters table).
+
+For each (category, body) slot a force and torque, drawn uniformly per
+dimension with a random sign, is applied for a random "on" duration, then a
+random "off" duration follows. The process runs independently per body and
+per environment; ``scale`` implements the training curriculum (0 to 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class DisturbanceCategory:
+    name: str
+    bodies: tuple[str, ...]
+    force_xy: tuple[float, float]  # N, magnitude per dimension
+    force_z: tuple[float, float]
+    torque_xy: tuple[float, float]  # N m
+    torque_z: tuple[float, float]
+    on: tuple[float, float]  # s
+    off: tuple[float, float]  # s
+
+
+SHORT_SMALL = DisturbanceCategory(
+    "short_small", ("left_hip_yaw_link", "right_hip_yaw_link", "left_foot", "right_foot"),
+    (0.0, 5.0), (0.0, 5.0), (0.0, 0.25), (0.0, 0.25), (0.25, 2.0), (1.0, 3.0))
+LONG_SMALL = DisturbanceCategory(
+    "long_small", ("torso", "head"),
+    (0.0, 5.0), (0.0, 5.0), (0.0, 0.25), (0.0, 0.25), (2.0, 10.0), (1.0, 3.0))
+SHORT_LARGE = DisturbanceCategory(
+    "short_large", ("torso",),
+    (90.0, 150.0), (0.0, 10.0), (0.0, 15.0), (0.0, 15.0), (0.1, 0.1), (12.0, 15.0))
+
+SMALL = (SHORT_SMALL, LONG_SMALL)
+ALL = (SHORT_SMALL, LONG_SMALL, SHORT_LARGE)
+
+
+class DisturbanceProcess:
+    """On/off random wrenches for N environments.
+
+    ``wrenches()`` returns (N, B, 6) world-frame [force, torque] per body in
+    ``self.bodies`` (the distinct bodies of the categories, in first-seen order).
+    """
+
+    def __init__(self, num_envs: int, categories=ALL, rng: np.random.Generator | None = None,
+                 scale: float = 1.0):
+        self.num_envs = num_envs
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.scale = scale
+        self.slots = [(c, b) for c in categories for b in c.bodies]
+        self.bodies = list(dict.fromkeys(b for _, b in self.slots))
+        self._slot_body = np.array([self.bodies.index(b) for _, b in self.slots], dtype=int)
+        S = len(self.slots)
+        lo = lambda attr: np.array([getattr(c, attr)[0] for c, _ in self.slots])  # noqa: E731
+        hi = lambda attr: np.array([getattr(c, attr)[1] for c, _ in self.slots])  # noqa: E731
+        self._wrench_lo = np.stack([lo("force_xy"), lo("force_xy"), lo("force_z"),
+                                    lo("torque_xy"), lo("torque_xy"), lo("torque_z")], -1)
+        self._wrench_hi = np.stack([hi("force_xy"), hi("force_xy"), hi("force_z"),
+                                    hi("torque_xy"), hi("torque_xy"), hi("torque_z")], -1)
+        self._on = (lo("on"), hi("on"))
+        self._off = (lo("off"), hi("off"))
+        self.active = np.zeros((num_envs, S), dtype=bool)
+        self.timer = np.zeros((num_envs, S))
+        self.wrench = np.zeros((num_envs, S, 6))
+        self.reset()
+
+    def reset(self, env_ids: np.ndarray | slice | None = None) -> None:
+        """All slots off, each waiting a fresh random off duration."""
+        ids = slice(None) if env_ids is None else env_ids
+        n = np.arange(self.num_envs)[ids].size
+        self.active[ids] = False
+        self.wrench[ids] = 0.0
+        self.timer[ids] = self.rng.uniform(*self._off, size=(n, len(self.slots)))
+
+    def step(self, dt: float) -> None:
+        self.timer -= dt
+        expired = self.timer <= 0.0
+        if not expired.any():
+            return
+        turn_on = expired & ~self.active
+        turn_off = expired & self.active
+        env, slot = np.nonzero(turn_on)
+        if env.size:
+            mag = self.rng.uniform(self._wrench_lo[slot], self._wrench_hi[slot])
+            sign = self.rng.choice([-1.0, 1.0], size=mag.shape)
+            self.wrench[env, slot] = mag * sign
+            self.timer[env, slot] = self.rng.uniform(self._on[0][slot], self._on[1][slot])
+        env, slot = np.nonzero(turn_off)
+        if env.size:
+            self.wrench[env, slot] = 0.0
+            self.timer[env, slot] = self.rng.uniform(self._off[0][slot], self._off[1][slot])
+        self.active ^= expired
+
+    def wrenches(self) -> np.ndarray:
+        """(N, B, 6) summed world-frame wrench per body, times the curriculum scale."""
+        out = np.zeros((self.num_envs, len(self.bodies), 6))
+        np.add.at(out, (slice(None), self._slot_body), self.wrench)
+        return out * self.scale
