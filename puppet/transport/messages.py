@@ -43,7 +43,7 @@ def _vector(d: dict, name: str, cls: type[_Vector], flags: list[str]) -> Any:
     for n in cls.names():
         if n not in o:
             raise Rejected("missing_field", f"{name}.{n}")
-        x = v.number({f"{name}.{n}": o[n]}, f"{name}.{n}")
+        x = v.as_number(o[n], f"{name}.{n}")
         values.append(v.check_range(x, cls.RANGES[n], f"{name}.{n}", flags))
     extra = set(o) - set(cls.names())
     if extra:
@@ -173,7 +173,7 @@ class InputMsg(Message):
             if group in frame and not isinstance(frame[group], dict):
                 raise Rejected("bad_field", f"frame.{group} must be an object")
         for name, x in frame.get("axes", {}).items():
-            v.check_range(v.number({name: x}, f"frame.axes.{name}"), UNIT_RANGE,
+            v.check_range(v.as_number(x, f"frame.axes.{name}"), UNIT_RANGE,
                           f"frame.axes.{name}", flags)
         for name, x in frame.get("buttons", {}).items():
             if not isinstance(x, bool):
@@ -181,7 +181,7 @@ class InputMsg(Message):
         for name, xy in frame.get("touches", {}).items():
             if xy is None:
                 continue
-            for i, c in enumerate(v.number_list({name: xy}, name, 2)):
+            for i, c in enumerate(v.as_number_list(xy, f"frame.touches.{name}", 2)):
                 v.check_range(c, UNIT_RANGE, f"frame.touches.{name}[{i}]", flags)
         return {"frame": frame}
 

@@ -50,12 +50,16 @@ def number(d: dict, name: str, *, default: float | None = None, optional: bool =
     """A finite JSON number (not a bool). Absent -> ``default`` when ``optional``."""
     if optional and name not in d:
         return default  # type: ignore[return-value]
-    v = _present(d, name)
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise Rejected("bad_field", f"{name} must be a number, got {type(v).__name__}")
-    if not math.isfinite(v):
+    return as_number(_present(d, name), name)
+
+
+def as_number(x: Any, name: str) -> float:
+    """``x`` as a finite float; ``name`` is used in the rejection detail."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise Rejected("bad_field", f"{name} must be a number, got {type(x).__name__}")
+    if not math.isfinite(x):
         raise Rejected("non_finite", name)
-    return float(v)
+    return float(x)
 
 
 def optional_number(d: dict, name: str) -> float | None:
@@ -104,10 +108,13 @@ def obj(d: dict, name: str) -> dict:
 
 def number_list(d: dict, name: str, length: int) -> tuple[float, ...]:
     """A list of exactly ``length`` finite numbers."""
-    v = _present(d, name)
+    return as_number_list(_present(d, name), name, length)
+
+
+def as_number_list(v: Any, name: str, length: int) -> tuple[float, ...]:
     if not isinstance(v, list) or len(v) != length:
         raise Rejected("bad_field", f"{name} must be a list of {length} numbers")
-    return tuple(number({name: x}, name) for x in v)
+    return tuple(as_number(x, f"{name}[{i}]") for i, x in enumerate(v))
 
 
 def check_range(value: float, r: Range, name: str, flags: list[str]) -> float:
