@@ -1,0 +1,31 @@
+"""Names shared by the engine and the onboard side: mode requests, reported modes, episodic motions.
+
+The engine only *requests* a mode; the onboard policy switcher decides when
+the switch happens (for example at double support) and reports the active
+mode back on every tick.
+"""
+
+from __future__ import annotations
+
+# The episodic motions, by trackpad quadrant order: the paper's four, then four more.
+EPISODIC_MOTIONS: tuple[str, ...] = (
+    "happy_dance", "excited", "jump", "tantrum", "wave", "spin", "stomp", "bow",
+)
+
+# Requests the engine emits (EngineOutput.requests); "episodic:<name>" for an episodic motion.
+REQUEST_STAND = "stand"
+REQUEST_WALK_START = "walk_start"
+REQUEST_WALK_STOP = "walk_stop"
+REQUEST_MOTION_STOP = "motion_stop"
+REQUEST_HOMING = "homing"
+EPISODIC_PREFIX = "episodic:"
+
+# Modes the onboard side reports as active.
+REPORTED_MODES: tuple[str, ...] = ("startup", "homing", "stand", "walk", "episodic", "motion_stop")
+
+
+def episodic_request(name: str) -> str:
+    """The request string for episodic motion ``name``; raises KeyError listing the valid names."""
+    if name not in EPISODIC_MOTIONS:
+        raise KeyError(f"unknown episodic motion {name!r}; valid: {', '.join(EPISODIC_MOTIONS)}")
+    return EPISODIC_PREFIX + name

@@ -1,0 +1,116 @@
+"""Apply a button map to a stream of InputFrames: edges, short/long presses, holds, axes.
+
+``Mapper.update(frame, t)`` returns the operator's ``Intents`` for that tick.
+Time is passed in (seconds on the injected clock), so the same frames at the
+same times always give the same intents.
+
+Modifiers (declared in the map, for example the Xbox guide button): a binding
+``with`` a modifier sees its input only when the modifier was held at the
+moment the input went down; a binding without one sees its input only when no
+modifier was held then.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from puppet.input.frame import AXES, InputFrame
+from puppet.input.mapping import AXIS_INTENTS, ButtonMap
+
+
+@dataclass(frozen=True)
+class Intents:
+    """What the operator asks for in one tick.
+
+    ``actions``: discrete actions fired this tick, in map order (``stand``,
+    ``clip:yes``, ``episodic:jump``, ...). ``holds``: level actions currently
+    held (``velocity_gain_full``). ``axes``: every intent of AXIS_INTENTS, -1..1.
+    """
+
+    t: float
+    actions: tuple[str, ...] = ()
+    holds: frozenset[str] = frozenset()
+    axes: dict[str, float] = field(default_factory=lambda: dict.fromkeys(AXIS_INTENTS, 0.0))
+
+
+def _held_inputs(frame: InputFrame) -> set[str]:
+    """Buttons, paddles, keys and trackpad quadrants (``pad0_upper_left``) held in ``frame``."""
+    held = set(frame.buttons) | set(frame.paddles)
+    for touch in frame.touches:
+        held.add(f"pad{touch.pad}_{touch.quadrant()}")
+    return held
+
+
+class Mapper:
+    """Stateful application of one ButtonMap."""
+
+    def __init__(self, button_map: ButtonMap) -> None:
+        self.map = button_map
+        self._modifiers = set(button_map.modifiers)
+        self._inputs = sorted({b.input for b in button_map.bindings})
+        # Per input: time it went down and the modifier held then ("" for none), or absent.
+        self._down: dict[str, tuple[float, str]] = {}
+        self._long_fired: set[int] = set()
+
+    def reset(self) -> None:
+        self._down.clear()
+        self._long_fired.clear()
+
+    def _value(self, name: str, frame: InputFrame, held: set[str]) -> float:
+        if name in AXES:
+            return frame.axis(name)
+        return 1.0 if name in held else 0.0
+
+    def update(self, frame: InputFrame, t: float) -> Intents:
+        held = _held_inputs(frame) if frame.connected else set()
+        modifier_now = next((m for m in self.map.modifiers if m in held), "")
+        pressed: set[str] = set()
+        released: dict[str, float] = {}  # input -> held duration
+        previous = dict(self._down)
+        for name in self._inputs:
+            if name in held and name not in self._down:
+                self._down[name] = (t, modifier_now)
+                pressed.add(name)
+            elif name not in held and name in self._down:
+                released[name] = t - self._down.pop(name)[0]
+
+        actions: list[str] = []
+        holds: set[str] = set()
+        for i, b in enumerate(self.map.bindings):
+            want = b.modifier or ""
+            if b.input in pressed:
+                state = self._down[b.input]
+            elif b.input in self._down:
+                state = self._down[b.input]
+            elif b.input in released:
+                state = previous[b.input]
+            else:
+                self._long_fired.discard(i)
+                continue
+            if state[1] != want:
+                continue
+            since = state[0]
+            if b.when == "press" and b.input in pressed:
+                actions.append(b.action)
+            elif b.when == "release" and b.input in released:
+                actions.append(b.action)
+            elif b.when == "short" and b.input in released and released[b.input] < b.long_s:
+                actions.append(b.action)
+            elif b.when == "long" and b.input in self._down and i not in self._long_fired \
+                    and t - since >= b.long_s:
+                actions.append(b.action)
+                self._long_fired.add(i)
+            elif b.when == "hold" and b.input in self._down:
+                holds.add(b.action)
+            if b.input in released:
+                self._long_fired.discard(i)
+
+        axes = dict.fromkeys(AXIS_INTENTS, 0.0)
+        if frame.connected:
+            for a in self.map.axes:
+                if a.input is not None:
+                    v = frame.axis(a.input) * a.scale
+                else:
+                    v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
+                axes[a.intent] = max(-1.0, min(1.0, v))
+        return Intents(t=t, actions=tuple(actions), holds=frozenset(holds), axes=axes)
