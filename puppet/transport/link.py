@@ -166,6 +166,11 @@ class Inbox:
                 self.overflowed += 1
             self._queue.append(msg)
 
+    def __len__(self) -> int:
+        """Messages waiting to be drained."""
+        with self._lock:
+            return len(self._queue)
+
     def latest(self, msg_type: str) -> Message | None:
         with self._lock:
             return self._latest.get(msg_type)

@@ -1,0 +1,106 @@
+"""A minimal onboard endpoint for protocol checks: ``python -m puppet.transport.echo``.
+
+It listens like the onboard process, accepts the operator's messages through
+the real receiver (pairing, validation, drop counting) and publishes a
+``state`` message at ``--rate`` Hz whose ``policy`` is the last requested
+mode and whose ``link`` holds its live LinkStats. It runs no robot; it is
+what a client author (or the transport tests and benchmark) talks to when
+checking the wire protocol. On exit it prints one JSON line: counts, drops
+and the one-way latency percentiles of the policy commands it received.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import signal
+import threading
+import time
+
+import numpy as np
+
+from puppet.robot import ROBOT
+from puppet.transport.keys import KeySpace
+from puppet.transport.link import Link
+from puppet.transport.messages import Message, PolicyMsg, StateMsg
+from puppet.transport.pairing import load_secret
+from puppet.transport.session import ONBOARD_ENDPOINT, SessionConfig, open_session
+
+log = logging.getLogger(__name__)
+
+
+class EchoState:
+    """What the echo endpoint remembers from the messages it accepted (thread-safe)."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.mode = "stand"
+        self.latencies_s: list[float] = []
+        self.counts: dict[str, int] = {}
+
+    def __call__(self, msg: Message) -> None:
+        arrival = time.time()
+        with self.lock:
+            self.counts[msg.TYPE] = self.counts.get(msg.TYPE, 0) + 1
+            if isinstance(msg, PolicyMsg):
+                self.mode = msg.mode
+                self.latencies_s.append(arrival - msg.t)
+
+
+def state_message(mode: str, link: dict) -> StateMsg:
+    """A telemetry message at the nominal pose carrying ``mode`` and ``link``."""
+    q = tuple(float(x) for x in ROBOT.nominal)
+    zeros = (0.0,) * ROBOT.num_joints
+    return StateMsg(policy=mode, q=q, qdot=zeros, q_des=q, tau=zeros,
+                    tau_limit=tuple(float(x) for x in ROBOT.actuator_param("tau_max")),
+                    motor_temp=(25.0,) * ROBOT.num_joints, battery_v=25.2, link=link)
+
+
+def summary(state: EchoState, link: Link) -> dict:
+    lat = np.array(state.latencies_s) * 1e3
+    snap = link.stats.snapshot(time.time())
+    out = {"counts": state.counts, "drops": snap.drops, "flags": snap.flags, "mode": state.mode}
+    if lat.size:
+        out["latency_ms"] = {"n": int(lat.size), "p50": float(np.percentile(lat, 50)),
+                             "p99": float(np.percentile(lat, 99)), "max": float(lat.max())}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robot", default="puppet")
+    p.add_argument("--listen", default=ONBOARD_ENDPOINT)
+    p.add_argument("--rate", type=float, default=50.0, help="state messages per second")
+    p.add_argument("--duration", type=float, default=float("inf"), help="seconds, then exit")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+
+    keys = KeySpace(args.robot)
+    secret = load_secret(args.robot)
+    session = open_session(SessionConfig.onboard(args.listen))
+    state = EchoState()
+    link = Link(session, keys, "onboard", secret, state)
+    stop = threading.Event()
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    print(json.dumps({"ready": True}), flush=True)
+
+    period, t_end = 1.0 / args.rate, time.monotonic() + args.duration
+    next_tick, tick, beat_every = time.monotonic(), 0, max(1, round(args.rate / 10))
+    while not stop.is_set() and time.monotonic() < t_end:
+        with state.lock:
+            mode = state.mode
+        link.put(state_message(mode, link.stats.snapshot(time.time()).to_dict()))
+        if tick % beat_every == 0:
+            link.heartbeat()  # about 10 Hz
+        tick += 1
+        next_tick += period
+        stop.wait(max(0.0, next_tick - time.monotonic()))
+    print(json.dumps(summary(state, link)), flush=True)
+    link.close(session=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
