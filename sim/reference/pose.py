@@ -1,0 +1,105 @@
+"""Whole-body pose from task-space targets: torso pose, feet, head; optional CoM balancing.
+
+Every generator (standing, walking, episodic) describes a pose by its torso
+pose, the two ankle targets with the feet's forward axes, and the head joint
+centre height with the head orientation. ``PoseSolver`` turns that into joint
+angles in ROBOT order with the analytic IK of ``Kinematics``, keeps grounded
+feet touching the floor when the leg plane rolls them on their rounded soles,
+and can shift the torso horizontally so that the centre of mass lands on a
+target point (the middle of the support polygon).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from sim.reference.kinematics import Kinematics
+
+
+@dataclass
+class PoseTargets:
+    """Task-space targets for N poses (world coordinates, metres, radians).
+
+    torso_pos (N, 3), torso_R (N, 3, 3); ankle (N, 2, 3) ankle targets (left, right) for a
+    flat foot; foot_x (N, 2, 3) unit forward axes of the feet; grounded (N, 2) bool, feet
+    whose ankle height is corrected for the sole rolling on the floor; head_z (N,) head joint
+    centre height; head_R (N, 3, 3) head orientation.
+    """
+
+    torso_pos: np.ndarray
+    torso_R: np.ndarray
+    ankle: np.ndarray
+    foot_x: np.ndarray
+    grounded: np.ndarray
+    head_z: np.ndarray
+    head_R: np.ndarray
+
+
+class PoseSolver:
+    """Joint angles for ``PoseTargets``; clipped to the ROBOT joint ranges."""
+
+    def __init__(self, kin: Kinematics | None = None, ground_iterations: int = 2):
+        self.kin = kin if kin is not None else Kinematics()
+        self.ground_iterations = ground_iterations
+        self.flat_bottom = float(self.kin.sole_bottom(np.eye(3)[None])[0])  # m, below the ankle
+        self.lower, self.upper = self.kin.robot.lower, self.kin.robot.upper
+        self._gain: float | None = None  # CoM-per-torso shift, measured on first balance()
+
+    def legs(self, t: PoseTargets, q: np.ndarray) -> np.ndarray:
+        """Fill the leg columns of q (N, J) in place; returns the foot rotations (N, 2, 3, 3)."""
+        kin = self.kin
+        foot_R = np.zeros(t.ankle.shape[:2] + (3, 3))
+        for side in (0, 1):
+            ankle = t.ankle[:, side].copy()
+            legs, R = kin.leg_ik(side, t.torso_pos, t.torso_R, ankle, t.foot_x[:, side])
+            g = t.grounded[:, side]
+            for _ in range(self.ground_iterations if np.any(g) else 0):
+                # A rolled or pitched sole reaches lower than a flat one: lift the ankle by that.
+                lift = np.where(g, self.flat_bottom - kin.sole_bottom(R), 0.0)
+                ankle[:, 2] = t.ankle[:, side, 2] + lift
+                legs, R = kin.leg_ik(side, t.torso_pos, t.torso_R, ankle, t.foot_x[:, side])
+            q[:, kin.leg_columns[side]] = legs
+            foot_R[:, side] = R
+        return foot_R
+
+    def solve(self, t: PoseTargets) -> np.ndarray:
+        """(N, J) joint angles, clipped to the joint ranges."""
+        n = t.torso_pos.shape[0]
+        q = np.zeros((n, self.kin.robot.num_joints))
+        q[:, self.kin.neck_columns] = self.kin.neck_ik(t.torso_pos, t.torso_R, t.head_z, t.head_R)
+        self.legs(t, q)
+        return np.clip(q, self.lower, self.upper)
+
+    def com(self, t: PoseTargets, q: np.ndarray) -> np.ndarray:
+        """(N, 3) centre of mass of the pose."""
+        return self.kin.com(t.torso_pos, t.torso_R, q)
+
+    def balance(self, t: PoseTargets, com_xy: np.ndarray, iterations: int = 3,
+                tol: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+        """Shift ``t.torso_pos`` in x, y (in place) so the CoM lies over ``com_xy`` (N, 2).
+
+        Returns the joint angles (N, J) and the remaining horizontal CoM error (N, 2), m.
+        The torso moves the CoM a little less than itself (the feet stay put), so each
+        step divides the error by that sensitivity, measured once on the first pose seen.
+        """
+        q = self.solve(t)
+        err = com_xy - self.com(t, q)[:, :2]
+        for _ in range(iterations):
+            if np.all(np.abs(err) < tol):
+                break
+            if self._gain is None:
+                self._gain = self._sensitivity(t)
+            t.torso_pos[:, :2] += err / self._gain
+            q = self.solve(t)
+            err = com_xy - self.com(t, q)[:, :2]
+        return q, err
+
+    def _sensitivity(self, t: PoseTargets, step: float = 0.01) -> float:
+        """d(CoM x) / d(torso x) at the first pose of the batch (about the upper-body share)."""
+        probe = PoseTargets(*(np.array(getattr(t, f)[:1]) for f in PoseTargets.__dataclass_fields__))
+        c0 = self.com(probe, self.solve(probe))[0, 0]
+        probe.torso_pos[:, 0] += step
+        c1 = self.com(probe, self.solve(probe))[0, 0]
+        return float((c1 - c0) / step)
