@@ -1,0 +1,77 @@
+"""Command latency operator -> onboard over loopback, between two processes.
+
+Starts the echo onboard endpoint (``python -m puppet.transport.echo``) in a
+second process, sends ``--count`` signed policy commands at ``--rate`` Hz
+from this process through the real publisher, and reports the one-way
+latency the onboard side measured (arrival minus the sender's timestamp;
+both processes share the machine's clock), plus the operator-side cost of
+one ``put`` (stamp, encode, sign, publish).
+
+    python bench/bench_transport.py --count 2000 --rate 200
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from puppet.control.commands import StandCommand, WalkCommand
+from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, open_session
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--count", type=int, default=2000)
+    p.add_argument("--rate", type=float, default=200.0, help="commands per second")
+    p.add_argument("--port", type=int, default=17999)
+    args = p.parse_args()
+
+    secret = "bench-transport-secret-0000"
+    endpoint = f"tcp/127.0.0.1:{args.port}"
+    env = {**os.environ, "PUPPET_SECRET": secret}
+    echo = subprocess.Popen([sys.executable, "-m", "puppet.transport.echo", "--robot", "bench",
+                             "--listen", endpoint, "--duration", "600"],
+                            stdout=subprocess.PIPE, text=True, env=env)
+    assert json.loads(echo.stdout.readline())["ready"]
+    link = Link(open_session(SessionConfig.operator(endpoint)), KeySpace("bench"), "operator",
+                secret.encode(), Inbox())
+    deadline = time.monotonic() + 10
+    while not link.presence.is_present("onboard"):
+        if time.monotonic() > deadline:
+            raise SystemExit("the echo endpoint did not come up")
+        time.sleep(0.01)
+    time.sleep(0.2)
+
+    msg = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, yaw_rate=0.2))
+    put_cost = []
+    period, next_t = 1.0 / args.rate, time.monotonic()
+    for _ in range(args.count):
+        t0 = time.perf_counter()
+        link.put(msg)
+        put_cost.append(time.perf_counter() - t0)
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))
+    time.sleep(0.5)
+    echo.terminate()
+    out, _ = echo.communicate(timeout=10)
+    summary = json.loads(out.strip().splitlines()[-1])
+    link.close(session=True)
+
+    lat = summary.get("latency_ms", {})
+    cost = np.array(put_cost) * 1e6
+    print(f"commands sent {args.count} at {args.rate:.0f} Hz, received {lat.get('n', 0)}, "
+          f"drops {summary['drops']}")
+    print(f"one-way latency operator -> onboard: p50 {lat.get('p50', float('nan')):.3f} ms, "
+          f"p99 {lat.get('p99', float('nan')):.3f} ms, max {lat.get('max', float('nan')):.3f} ms")
+    print(f"operator put() cost: p50 {np.percentile(cost, 50):.1f} us, "
+          f"p99 {np.percentile(cost, 99):.1f} us")
+
+
+if __name__ == "__main__":
+    main()
