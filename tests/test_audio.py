@@ -89,12 +89,12 @@ def test_level_toggle_cycles_full_half_mute_with_smoothing():
     assert first[0] > 0.49  # no jump on the first sample
     assert np.all(np.diff(first) < 0)
     settled = render(mixer, 20)[-1, 0]  # 0.2 s = 10 time constants
-    assert settled == pytest.approx(0.25, abs=1e-4)
+    assert settled == 0.25
     mixer.level.set("toggle")
     assert mixer.level.level == "mute"
-    assert abs(render(mixer, 20)[-1, 0]) < 1e-5
+    assert np.all(render(mixer, 30)[-BLOCK:] == 0.0)
     assert mixer.level.toggle() == "full"
-    assert render(mixer, 20)[-1, 0] == pytest.approx(0.5, abs=1e-4)
+    assert np.all(render(mixer, 30)[-BLOCK:] == 0.5)
     with pytest.raises(ValueError, match="valid: full, half, mute"):
         mixer.level.set("loud")
 

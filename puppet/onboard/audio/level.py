@@ -12,6 +12,7 @@ import numpy as np
 
 LEVELS: dict[str, float] = {"full": 1.0, "half": 0.5, "mute": 0.0}
 CYCLE = ("full", "half", "mute")
+_SNAP = 1e-4  # the smoothed gain lands on its target once this close (-80 dB)
 
 
 class AudioLevel:
@@ -49,5 +50,6 @@ class AudioLevel:
         """float32 (n,) gains for the next ``n`` samples; advances the smoothed gain."""
         k = np.arange(1, n + 1)
         g = self.target + (self.gain - self.target) * self._a ** k
+        g = np.where(np.abs(g - self.target) < _SNAP, self.target, g)  # mute is exactly 0
         self.gain = float(g[-1]) if n else self.gain
         return g.astype(np.float32)
