@@ -10,6 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
+from puppet.input.frame import InputFrame, Touch
 from puppet.robot import ROBOT
 from puppet.transport.codec import decode, encode, mac
 from puppet.transport.keys import KeySpace
@@ -38,8 +39,9 @@ EXAMPLES = [
     AudioMsg(**HEADER, action="play", clip="happy", gain=0.8),
     AudioMsg(**HEADER, action="level", level="toggle"),
     AudioMsg(**HEADER, action="stop"),
-    InputMsg(**HEADER, frame={"axes": {"left_x": 0.5}, "buttons": {"a": True},
-                              "touches": {"left_pad": [0.1, -0.2], "right_pad": None}, "t": 1.5}),
+    InputMsg(**HEADER, frame=InputFrame(t=1.5, axes={"leftx": 0.5, "lefttrigger": 0.2},
+                                        buttons=frozenset({"a"}), paddles=frozenset({"paddle3"}),
+                                        touches=(Touch(0, 1, 0.2, 0.7, 0.9),)).to_dict()),
     CueMsg(**HEADER, cue="walk", vx=0.4, duration=2.0),
     CueMsg(**HEADER, cue="clip", name="scan"),
     _state(),
@@ -147,12 +149,20 @@ def test_out_of_range_commands_are_flagged_not_dropped():
 
 def test_input_frame_checks():
     base = EXAMPLES[6].to_dict()
-    flagged = decode(_raw({**base, "frame": {"axes": {"x": 1.5}}}), SECRET)
-    assert flagged.flags == ("frame.axes.x",)
-    assert _reject(_raw({**base, "frame": {"buttons": {"a": 1}}})) == "bad_field"
-    assert _reject(_raw({**base, "frame": {"axes": {"x": "left"}}})) == "bad_field"
-    assert _reject(_raw({**base, "frame": {"touches": {"p": [0.1]}}})) == "bad_field"
+    frame = base["frame"]
+    msg = decode(_raw(base), SECRET)
+    assert msg.to_frame().pressed("paddle3") and msg.to_frame().touches[0].quadrant() == "lower_left"
+    flagged = decode(_raw({**base, "frame": {**frame, "axes": {"leftx": 1.5, "lefttrigger": -0.1},
+                                             "touches": [[0, 0, 1.2, 0.5, 1.0]]}}), SECRET)
+    assert set(flagged.flags) == {"frame.axes.leftx", "frame.axes.lefttrigger",
+                                  "frame.touches[0].x"}
+    for bad in ({"buttons": "a"}, {"buttons": [1]}, {"axes": {"leftx": "left"}},
+                {"axes": {"leftx": True}}, {"touches": [[0, 0, 0.5]]}, {"t": "soon"}):
+        assert _reject(_raw({**base, "frame": {**frame, **bad}})) == "bad_field", bad
+    no_t = {k: x for k, x in frame.items() if k != "t"}
+    assert _reject(_raw({**base, "frame": no_t})) == "bad_field"
     assert _reject(_raw({**base, "frame": []})) == "bad_field"
+    assert _reject(_raw({**base, "frame": {**frame, "axes": {"leftx": math.inf}}})) == "non_finite"
 
 
 def test_state_arrays_have_the_robot_length():

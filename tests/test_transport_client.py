@@ -105,9 +105,9 @@ def test_a_client_written_from_the_protocol_page():
         client.send("cmd/show", "show", {"show": SHOW})
         client.send("cmd/audio", "audio", {"action": "play", "clip": "happy", "gain": 0.7})
         client.send("cmd/audio", "audio", {"action": "level", "level": "toggle"})
-        client.send("input", "input", {"frame": {"axes": {"left_x": 0.25},
-                                                 "buttons": {"r3": True},
-                                                 "touches": {"left_pad": [0.5, -0.5]}}})
+        client.send("input", "input", {"frame": {"t": 12.5, "axes": {"leftx": 0.25},
+                                                 "buttons": ["rightstick"], "paddles": [],
+                                                 "touches": [[0, 0, 0.25, 0.75, 1.0]]}})
         client.send("cue", "cue", {"cue": "walk", "vx": 0.3, "duration": 2.0})
         client.send("cue", "cue", {"cue": "audio", "name": "chirp"})
         client.send("heartbeat/operator", "heartbeat", {"role": "operator"})
@@ -128,7 +128,7 @@ def test_a_client_written_from_the_protocol_page():
         cues = [m for m in got if m.TYPE == "cue"]
         assert [(c.cue, c.name) for c in cues] == [("walk", None), ("audio", "chirp")]
         assert cues[0].duration == 2.0
-        assert inbox.latest("input").frame["buttons"] == {"r3": True}
+        assert inbox.latest("input").to_frame().pressed("rightstick")
         assert inbox.latest("audio").level == "toggle"
 
         # Telemetry, read and verified the way the page says.

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
 from puppet.control.commands import Range, ShowCommand, StandCommand, WalkCommand, _Vector
+from puppet.input.frame import InputFrame
 from puppet.robot import ROBOT
 from puppet.transport import validate as v
 from puppet.transport.keys import PROTOCOL_VERSION, ROLES, check_name
@@ -29,7 +30,9 @@ AUDIO_ACTIONS = ("play", "stop", "level")
 AUDIO_LEVELS = ("full", "half", "mute", "toggle")
 CUES = ("stand", "walk", "clip", "episodic", "audio", "motion_stop")
 GAIN_RANGE = Range(0.0, 2.0, 1.0)  # linear clip gain
-UNIT_RANGE = Range(-1.0, 1.0)  # input axes and touch coordinates
+UNIT_RANGE = Range(-1.0, 1.0)  # stick axes
+POSITIVE_UNIT_RANGE = Range(0.0, 1.0)  # triggers, touch positions and pressure
+TRIGGER_AXES = ("lefttrigger", "righttrigger")
 
 
 def _vector_dict(cmd: _Vector) -> dict[str, float]:
@@ -156,8 +159,11 @@ class AudioMsg(Message):
 
 @dataclass(frozen=True, kw_only=True)
 class InputMsg(Message):
-    """One operator InputFrame as a dict: ``axes`` (name -> -1..1), ``buttons`` (name -> bool),
-    ``touches`` (name -> [x, y] in -1..1, or null when not touched), optional ``t``."""
+    """One operator InputFrame, as ``InputFrame.to_dict()`` gives it (puppet/input/frame.py).
+
+    Checked with ``InputFrame.from_dict``; every number must be finite. Sticks
+    outside -1..1, triggers, touch positions and pressures outside 0..1 are flagged.
+    """
 
     TYPE: ClassVar[str] = "input"
     frame: dict[str, Any] = field(default_factory=dict)
@@ -165,24 +171,27 @@ class InputMsg(Message):
     def body(self) -> dict[str, Any]:
         return {"frame": self.frame}
 
+    def to_frame(self) -> InputFrame:
+        return InputFrame.from_dict(self.frame)
+
     @classmethod
     def parse_body(cls, d: dict, flags: list[str]) -> dict[str, Any]:
         frame = v.obj(d, "frame")
         v.all_finite(frame, "frame")
-        for group in ("axes", "buttons", "touches"):
-            if group in frame and not isinstance(frame[group], dict):
-                raise Rejected("bad_field", f"frame.{group} must be an object")
-        for name, x in frame.get("axes", {}).items():
-            v.check_range(v.as_number(x, f"frame.axes.{name}"), UNIT_RANGE,
-                          f"frame.axes.{name}", flags)
-        for name, x in frame.get("buttons", {}).items():
-            if not isinstance(x, bool):
-                raise Rejected("bad_field", f"frame.buttons.{name} must be true or false")
-        for name, xy in frame.get("touches", {}).items():
-            if xy is None:
-                continue
-            for i, c in enumerate(v.as_number_list(xy, f"frame.touches.{name}", 2)):
-                v.check_range(c, UNIT_RANGE, f"frame.touches.{name}[{i}]", flags)
+        axes = frame.get("axes", {})
+        if isinstance(axes, dict) and any(isinstance(x, bool) for x in axes.values()):
+            raise Rejected("bad_field", "frame.axes values must be numbers")
+        try:
+            parsed = InputFrame.from_dict(frame)
+        except (ValueError, TypeError) as e:
+            raise Rejected("bad_field", f"frame: {e}") from None
+        for name, x in parsed.axes.items():
+            r = UNIT_RANGE if name not in TRIGGER_AXES else POSITIVE_UNIT_RANGE
+            v.check_range(x, r, f"frame.axes.{name}", flags)
+        for i, tc in enumerate(parsed.touches):
+            for attr in ("x", "y", "pressure"):
+                v.check_range(getattr(tc, attr), POSITIVE_UNIT_RANGE,
+                              f"frame.touches[{i}].{attr}", flags)
         return {"frame": frame}
 
 
