@@ -166,16 +166,21 @@ class Track:
             return a
         u = (tau - t0) / (t1 - t0)
         if interp == "linear":
-            return tuple(x + u * (y - x) for x, y in zip(a, b))
+            if len(a) == 1:
+                return (a[0] + u * (b[0] - a[0]),)
+            return tuple([x + u * (y - x) for x, y in zip(a, b)])
         if interp == "slerp":
             return Q.slerp(a, b, u)  # type: ignore[arg-type]
         # Cubic Hermite with Catmull-Rom tangents.
         h = t1 - t0
-        u2, u3 = u * u, u * u * u
-        h00, h10, h01, h11 = 2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2
+        u2 = u * u
+        u3 = u2 * u
+        h00, h01 = 2 * u3 - 3 * u2 + 1, -2 * u3 + 3 * u2
+        h10, h11 = h * (u3 - 2 * u2 + u), h * (u3 - u2)
         ma, mb = self.tangents[k], self.tangents[k + 1]  # type: ignore[index]
-        return tuple(h00 * x + h10 * h * p + h01 * y + h11 * h * q
-                     for x, y, p, q in zip(a, b, ma, mb))
+        if len(a) == 1:
+            return (h00 * a[0] + h10 * ma[0] + h01 * b[0] + h11 * mb[0],)
+        return tuple([h00 * x + h10 * p + h01 * y + h11 * q for x, y, p, q in zip(a, b, ma, mb)])
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,19 @@ NECK_ORDER = ("neck_forward", "neck_pitch", "neck_yaw", "neck_roll")
 
 
 @dataclass(frozen=True)
+class Configuration:
+    """The robot configuration c_t the engine works on (leg joints are not part of it).
+
+    ``torso_pos`` (x, y, z) m and ``torso_quat`` (w, x, y, z) in path coordinates;
+    ``neck`` the neck joints in ROBOT's neck order, rad.
+    """
+
+    torso_pos: tuple[float, float, float]
+    torso_quat: Q.Quat
+    neck: tuple[float, ...]
+
+
+@dataclass(frozen=True)
 class HeadPose:
     """Head joint centre height (m, above the path frame's ground) and orientation (wxyz)."""
 
@@ -64,23 +77,29 @@ class HeadChain:
                 neck: tuple[float, ...]) -> HeadPose:
         """Head pose of the configuration (torso position m, torso orientation, neck rad)."""
         fwd, pitch, yaw, roll = neck
+        w, x, y, z = torso_quat
         # Height: z of p_t + R_t (b + Ry(fwd) (0, 0, L)); only R_t's last row matters.
-        r3 = Q.to_matrix_rows(torso_quat)[2]
-        L = self.length
-        v = (self.base[0] + L * math.sin(fwd), self.base[1], self.base[2] + L * math.cos(fwd))
-        height = torso_pos[2] + r3[0] * v[0] + r3[1] * v[1] + r3[2] * v[2]
+        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        L, b = self.length, self.base
+        height = (torso_pos[2] + r30 * (b[0] + L * math.sin(fwd)) + r31 * b[1]
+                  + r32 * (b[2] + L * math.cos(fwd)))
+        # Ry(fwd + pitch) Rz(yaw) Rx(roll), expanded.
         a = 0.5 * (fwd + pitch)
-        qy = (math.cos(a), 0.0, math.sin(a), 0.0)
-        qz = (math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw))
-        qx = (math.cos(0.5 * roll), math.sin(0.5 * roll), 0.0, 0.0)
-        return HeadPose(height, Q.mul(Q.mul(Q.mul(torso_quat, qy), qz), qx))
+        ca, sa = math.cos(a), math.sin(a)
+        cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+        cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+        local = (ca * cy * cr - sa * sy * sr, ca * cy * sr + sa * sy * cr,
+                 sa * cy * cr + ca * sy * sr, ca * sy * cr - sa * cy * sr)
+        return HeadPose(height, Q.mul(torso_quat, local))
 
     def inverse(self, torso_pos: tuple[float, float, float], torso_quat: Q.Quat,
                 head: HeadPose) -> tuple[float, float, float, float]:
         """Neck joints that put the head at ``head`` for this torso, clipped to the joint ranges.
 
-        Unreachable heights give the nearest reachable one; orientations beyond the joint
-        ranges are clipped joint by joint.
+        The forward-leaning branch of ``Kinematics.neck_ik``. Orientation has priority: when
+        the height would push neck_pitch out of its range, the height gives way. Unreachable
+        heights give the nearest reachable one; orientations beyond the joint ranges are
+        clipped joint by joint.
         """
         rel = Q.to_matrix_rows(Q.mul(Q.conj(torso_quat), head.quat))  # Ry(a) Rz(yaw) Rx(roll)
         s = rel[1][0]
@@ -96,6 +115,9 @@ class HeadChain:
         ratio = c / rho if rho > 1e-9 else 1.0
         fwd = phi0 + math.acos(1.0 if ratio > 1.0 else -1.0 if ratio < -1.0 else ratio)
         lo, hi = self.lower, self.upper
+        # Orientation before height: keep neck_pitch = pitch_sum - fwd inside its range if the
+        # forward joint can, and let the height give way.
+        fwd = min(max(fwd, lo[0], pitch_sum - hi[1]), hi[0], pitch_sum - lo[1])
         fwd = min(max(fwd, lo[0]), hi[0])
         return (fwd, min(max(pitch_sum - fwd, lo[1]), hi[1]), min(max(yaw, lo[2]), hi[2]),
                 min(max(roll, lo[3]), hi[3]))

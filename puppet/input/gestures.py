@@ -15,7 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from puppet.input.frame import AXES, InputFrame
-from puppet.input.mapping import AXIS_INTENTS, ButtonMap
+from puppet.input.mapping import AXIS_INTENTS, Binding, ButtonMap
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,9 @@ class Mapper:
     def __init__(self, button_map: ButtonMap) -> None:
         self.map = button_map
         self._modifiers = set(button_map.modifiers)
-        self._inputs = sorted({b.input for b in button_map.bindings})
+        self._by_input: dict[str, list[tuple[int, Binding]]] = {}
+        for i, b in enumerate(button_map.bindings):
+            self._by_input.setdefault(b.input, []).append((i, b))
         # Per input: time it went down and the modifier held then ("" for none), or absent.
         self._down: dict[str, tuple[float, str]] = {}
         self._long_fired: set[int] = set()
@@ -63,47 +65,45 @@ class Mapper:
 
     def update(self, frame: InputFrame, t: float) -> Intents:
         held = _held_inputs(frame) if frame.connected else set()
-        modifier_now = next((m for m in self.map.modifiers if m in held), "")
-        pressed: set[str] = set()
-        released: dict[str, float] = {}  # input -> held duration
-        previous = dict(self._down)
-        for name in self._inputs:
-            if name in held and name not in self._down:
-                self._down[name] = (t, modifier_now)
-                pressed.add(name)
-            elif name not in held and name in self._down:
-                released[name] = t - self._down.pop(name)[0]
-
         actions: list[str] = []
         holds: set[str] = set()
-        for i, b in enumerate(self.map.bindings):
-            want = b.modifier or ""
-            if b.input in pressed:
-                state = self._down[b.input]
-            elif b.input in self._down:
-                state = self._down[b.input]
-            elif b.input in released:
-                state = previous[b.input]
-            else:
-                self._long_fired.discard(i)
-                continue
-            if state[1] != want:
-                continue
-            since = state[0]
-            if b.when == "press" and b.input in pressed:
-                actions.append(b.action)
-            elif b.when == "release" and b.input in released:
-                actions.append(b.action)
-            elif b.when == "short" and b.input in released and released[b.input] < b.long_s:
-                actions.append(b.action)
-            elif b.when == "long" and b.input in self._down and i not in self._long_fired \
-                    and t - since >= b.long_s:
-                actions.append(b.action)
-                self._long_fired.add(i)
-            elif b.when == "hold" and b.input in self._down:
-                holds.add(b.action)
-            if b.input in released:
-                self._long_fired.discard(i)
+        if held or self._down:
+            modifier_now = next((m for m in self.map.modifiers if m in held), "")
+            for name, bindings in self._by_input.items():
+                is_held = name in held
+                state = self._down.get(name)
+                if state is None and not is_held:
+                    continue
+                pressed = released = False
+                if is_held and state is None:
+                    state = self._down[name] = (t, modifier_now)
+                    pressed = True
+                elif not is_held:
+                    del self._down[name]
+                    released = True
+                since, modifier = state
+                for i, b in bindings:
+                    if modifier != (b.modifier or ""):
+                        continue
+                    when = b.when
+                    if when == "press":
+                        if pressed:
+                            actions.append((i, b.action))
+                    elif when == "release":
+                        if released:
+                            actions.append((i, b.action))
+                    elif when == "short":
+                        if released and t - since < b.long_s:
+                            actions.append((i, b.action))
+                    elif when == "long":
+                        if released:
+                            self._long_fired.discard(i)
+                        elif i not in self._long_fired and t - since >= b.long_s:
+                            actions.append((i, b.action))
+                            self._long_fired.add(i)
+                    elif not released:  # hold
+                        holds.add(b.action)
+            actions.sort()  # map order, whatever the input order
 
         axes = dict.fromkeys(AXIS_INTENTS, 0.0)
         if frame.connected:
@@ -113,4 +113,4 @@ class Mapper:
                 else:
                     v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
                 axes[a.intent] = max(-1.0, min(1.0, v))
-        return Intents(t=t, actions=tuple(actions), holds=frozenset(holds), axes=axes)
+        return Intents(t=t, actions=tuple(a for _, a in actions), holds=frozenset(holds), axes=axes)
