@@ -201,3 +201,10 @@ def test_engine_handles_audio_messages_and_cues():
     assert voice.start == MIXER_RATE // 2
     assert engine.run_until(100.5) == 50 and engine.time == pytest.approx(100.5)
     assert sink.frames == MIXER_RATE // 2
+
+
+def test_protocol_page_lists_the_shipped_clip_names():
+    doc = open("docs/protocol.md", encoding="utf-8").read()
+    section = doc[doc.index("### 4.5"):doc.index("### 4.6")]
+    for name in synth.VOCALISATIONS:
+        assert f"`{name}`" in section, name

@@ -151,7 +151,8 @@ def test_input_frame_checks():
     base = EXAMPLES[6].to_dict()
     frame = base["frame"]
     msg = decode(_raw(base), SECRET)
-    assert msg.to_frame().pressed("paddle3") and msg.to_frame().touches[0].quadrant() == "lower_left"
+    assert msg.to_frame().pressed("paddle3")
+    assert msg.to_frame().touches[0].quadrant() == "lower_left"
     flagged = decode(_raw({**base, "frame": {**frame, "axes": {"leftx": 1.5, "lefttrigger": -0.1},
                                              "touches": [[0, 0, 1.2, 0.5, 1.0]]}}), SECRET)
     assert set(flagged.flags) == {"frame.axes.leftx", "frame.axes.lefttrigger",

@@ -104,7 +104,8 @@ def test_malformed_messages_are_dropped_and_counted(pair):
     assert [(m.sender, m.seq) for m in accepted] == [("raw-2", 7)]
     # The link still works after all that.
     pair.operator.put(PolicyMsg(mode="stand"))
-    assert wait_for(lambda: pair.onboard_in.latest("policy").sender == pair.operator.publisher.sender)
+    mine = pair.operator.publisher.sender
+    assert wait_for(lambda: pair.onboard_in.latest("policy").sender == mine)
 
 
 @pytest.mark.parametrize("pair", [17103], indirect=True)

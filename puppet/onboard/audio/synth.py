@@ -127,7 +127,8 @@ def render(name: str) -> np.ndarray:
     try:
         x = VOCALISATIONS[name]()
     except KeyError:
-        raise KeyError(f"unknown vocalisation {name!r}; valid: {', '.join(VOCALISATIONS)}") from None
+        valid = ", ".join(VOCALISATIONS)
+        raise KeyError(f"unknown vocalisation {name!r}; valid: {valid}") from None
     return PEAK * x / max(1e-9, float(np.max(np.abs(x))))
 
 
