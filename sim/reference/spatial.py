@@ -100,8 +100,9 @@ def rotation_log(R: np.ndarray) -> np.ndarray:
     return v * scale[..., None]
 
 
-def angular_velocity(R_prev: np.ndarray, R_next: np.ndarray, dt: float) -> np.ndarray:
-    """(..., 3) world-frame angular velocity (rad/s) taking R_prev to R_next over ``dt`` s."""
+def angular_velocity(R_prev: np.ndarray, R_next: np.ndarray, dt) -> np.ndarray:
+    """(..., 3) world-frame angular velocity (rad/s) taking R_prev to R_next over ``dt`` s
+    (a scalar or an array broadcasting against (..., 3))."""
     return rotation_log(R_next @ np.swapaxes(R_prev, -1, -2)) / dt
 
 
@@ -139,3 +140,17 @@ def se2_exp(twist: np.ndarray, t: np.ndarray) -> np.ndarray:
     a = np.where(small, 1 - th ** 2 / 6, np.sin(th_safe) / th_safe)
     b = np.where(small, th / 2 - th ** 3 / 24, (1 - np.cos(th_safe)) / th_safe)
     return np.stack([t * (a * vx - b * vy), t * (b * vx + a * vy), th], axis=-1)
+
+
+def rotation_exp(v: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation matrix of the rotation vector v (..., 3) (axis * angle, rad)."""
+    v = np.asarray(v, dtype=float)
+    angle = np.linalg.norm(v, axis=-1)
+    small = angle < 1e-9
+    safe = np.where(small, 1.0, angle)
+    a = np.where(small, 1.0 - angle ** 2 / 6, np.sin(angle) / safe)
+    b = np.where(small, 0.5 - angle ** 2 / 24, (1 - np.cos(angle)) / safe ** 2)
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
