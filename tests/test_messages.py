@@ -85,6 +85,7 @@ def test_garbage_is_not_json():
     assert _reject(b"{not json") == "not_json"
     assert _reject(_raw({**_good(), "t": math.nan})) == "non_finite"  # signed, but NaN
     assert _reject(b'{"msg": "x", "mac": NaN}') == "non_finite"
+    assert _reject(b'{"msg": "\\ud800", "mac": "00"}') == "not_json"  # lone surrogate
 
 
 def test_envelope_and_mac():

@@ -51,6 +51,10 @@ def decode(payload: bytes, secret: bytes) -> Message:
     if not isinstance(outer, dict) or not isinstance(outer.get("msg"), str):
         raise Rejected("bad_envelope", 'expected {"msg": string, "mac": string}')
     text, tag = outer["msg"], outer.get("mac")
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:  # a lone surrogate escaped as \udXXX
+        raise Rejected("not_json", "msg is not valid Unicode text") from None
     if (not isinstance(tag, str) or not tag.isascii()
             or not hmac.compare_digest(tag, mac(secret, text))):
         raise Rejected("unauthenticated", "MAC missing or does not verify")
