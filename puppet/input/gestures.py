@@ -64,7 +64,10 @@ class Mapper:
         return 1.0 if name in held else 0.0
 
     def update(self, frame: InputFrame, t: float) -> Intents:
-        held = _held_inputs(frame) if frame.connected else set()
+        if not frame.connected:  # device lost: forget presses without firing their releases
+            self.reset()
+            return Intents(t=t)
+        held = _held_inputs(frame)
         actions: list[str] = []
         holds: set[str] = set()
         if held or self._down:
@@ -106,11 +109,10 @@ class Mapper:
             actions.sort()  # map order, whatever the input order
 
         axes = dict.fromkeys(AXIS_INTENTS, 0.0)
-        if frame.connected:
-            for a in self.map.axes:
-                if a.input is not None:
-                    v = frame.axis(a.input) * a.scale
-                else:
-                    v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
-                axes[a.intent] = max(-1.0, min(1.0, v))
+        for a in self.map.axes:
+            if a.input is not None:
+                v = frame.axis(a.input) * a.scale
+            else:
+                v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
+            axes[a.intent] = max(-1.0, min(1.0, v))
         return Intents(t=t, actions=tuple(a for _, a in actions), holds=frozenset(holds), axes=axes)
