@@ -85,6 +85,7 @@
                 <geom type="box" size="0.05 0.035 0.012" pos="0.01 0 -0.012" mass="0.6"
                       material="joint"/>
                 <geom name="left_sole_in" class="sole" fromto="-0.04 -0.017 -0.02 0.06 -0.017 -0.02"/>
+                <site name="left_sole" type="box" size="0.075 0.045 0.015" pos="0.01 0 -0.03" rgba="0 0 0 0"/>
                 <geom name="left_sole_out" class="sole" fromto="-0.04 0.017 -0.02 0.06 0.017 -0.02"/>
               </body>
             </body>
@@ -112,6 +113,7 @@
                 <geom type="box" size="0.05 0.035 0.012" pos="0.01 0 -0.012" mass="0.6"
                       material="joint"/>
                 <geom name="right_sole_in" class="sole" fromto="-0.04 0.017 -0.02 0.06 0.017 -0.02"/>
+                <site name="right_sole" type="box" size="0.075 0.045 0.015" pos="0.01 0 -0.03" rgba="0 0 0 0"/>
                 <geom name="right_sole_out" class="sole" fromto="-0.04 -0.017 -0.02 0.06 -0.017 -0.02"/>
               </body>
             </body>
@@ -164,6 +166,22 @@
       </body>
     </body>
   </worldbody>
+
+  <sensor>
+    <!-- Foot contact, body-ground contact and head-torso self-collision, read by training
+         (through rollout sensordata) and by the twin's fall detection. -->
+    <touch name="left_foot_touch" site="left_sole"/>
+    <touch name="right_foot_touch" site="right_sole"/>
+    <contact name="torso_ground" body1="torso" geom2="floor" data="found" reduce="netforce"/>
+    <contact name="head_ground" body1="head" geom2="floor" data="found" reduce="netforce"/>
+    <contact name="head_torso" body1="head" body2="torso" data="found" reduce="netforce"/>
+    <!-- Foot and head poses for the path frame and termination checks. -->
+    <framepos name="left_foot_pos" objtype="body" objname="left_foot"/>
+    <framepos name="right_foot_pos" objtype="body" objname="right_foot"/>
+    <framequat name="left_foot_quat" objtype="body" objname="left_foot"/>
+    <framequat name="right_foot_quat" objtype="body" objname="right_foot"/>
+    <framepos name="head_pos" objtype="body" objname="head"/>
+  </sensor>
 
   <actuator>
     <position name="left_antenna" joint="left_antenna" kp="0.05" kv="0.002"/>

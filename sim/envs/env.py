@@ -1,0 +1,253 @@
+"""The vectorised training environment, one class for all three motion types.
+
+Per policy step (50 Hz) and for all N environments: the shared low-level path
+(puppet.control.lowlevel) turns the action into 12 setpoints, the shared
+actuator model (puppet.control.actuator) turns each into torques, MuJoCo
+steps at 600 Hz, the task advances the path frame and phase with the shared
+code (puppet.control.path_frame / phase), the reference is looked up, the
+paper's rewards are computed and the observation is built with the runtime's
+own function (puppet.control.observation.build_observation).
+
+Motion-type specifics (commands, phase, path frame, reference) live in the
+Task (sim/envs/tasks.py).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+from puppet.control import path_frame as pf
+from puppet.control.actuator import ActuatorModel, ActuatorRandomization
+from puppet.control.disturbance import ALL, DisturbanceProcess
+from puppet.control.lowlevel import LowLevelController, action_to_target, target_to_action
+from puppet.control.observation import ObservationLayout, build_observation
+from puppet.control.rotations import box_minus, quat_mul, rotate, rotate_inverse, yaw_of
+from puppet.model import load_model
+from puppet.onboard.twin import StateNoise
+from puppet.robot import POLICY_RATE_HZ, ROBOT, SUBSTEPS
+from sim.envs.physics import BatchPhysics
+from sim.envs.rewards import RewardInputs, weighted_reward
+
+log = logging.getLogger(__name__)
+DT = 1.0 / POLICY_RATE_HZ
+
+
+@dataclass
+class EnvConfig:
+    num_envs: int = 256
+    seed: int = 0
+    num_threads: int = 2
+    randomize: bool = True  # actuator terms, masses, friction, observation noise
+    disturbances: bool = True
+    mass_range: tuple[float, float] = (0.9, 1.1)
+    friction_range: tuple[float, float] = (0.5, 1.25)
+    # Sample efficiency (the paper's formulation plus early termination on large deviation).
+    terminate_on_deviation: bool = True
+    max_torso_height_error: float = 0.12  # m
+    max_orientation_error: float = 0.8  # rad
+    init_joint_noise: float = 0.03  # rad, on reference state initialisation
+    action_clip: float = 4.0
+
+
+class PuppetEnv:
+    """N environments of one task. ``step(actions (N, J)) -> (obs, critic_obs, reward, done, timeout, info)``."""
+
+    def __init__(self, task, cfg: EnvConfig | None = None):
+        self.cfg = cfg or EnvConfig()
+        self.task = task
+        n = self.num_envs = self.cfg.num_envs
+        self.rng = np.random.default_rng(self.cfg.seed)
+        self.model = load_model()
+        self.physics = BatchPhysics(self.model, n, self.cfg.num_threads)
+        self.index = self.physics.index
+        J = self.num_actions = ROBOT.num_joints
+        self.layout = ObservationLayout.for_kind(task.kind)
+        randomization = ActuatorRandomization() if self.cfg.randomize else ActuatorRandomization.off()
+        self.actuators = ActuatorModel(n, self.rng, randomization)
+        self.noise = StateNoise() if self.cfg.randomize else StateNoise.off()
+        self.lowlevel = LowLevelController(n)
+        self.disturbances = DisturbanceProcess(n, ALL, self.rng, scale=0.0) if self.cfg.disturbances else None
+        if self.disturbances:
+            self._disturbed = np.array([self.model.body(b).id for b in self.disturbances.bodies])
+        self._floor = self.model.geom("floor").id
+        self._soles = np.array([self.model.geom(f"{side}_sole_{part}").id
+                                for side in ("left", "right") for part in ("in", "out")])
+        self._base_mass = self.model.body_mass.copy()
+        self._base_inertia = self.model.body_inertia.copy()
+        self.friction = np.ones(n)
+        self.episode_length = np.zeros(n, dtype=int)
+        self.max_episode_length = int(round(task.episode_seconds * POLICY_RATE_HZ))
+        self.action_prev1 = np.zeros((n, J))
+        self.action_prev2 = np.zeros((n, J))
+        self.q_measured = np.tile(ROBOT.nominal, (n, 1))
+        self.tau = np.zeros((n, J))
+        self.path_frame = np.zeros((n, 3))
+        self.phase = np.zeros(n)
+        self.command = np.zeros((n, task.command_size))
+        self.command_scale = 1.0  # curriculum: commands are drawn this fraction of the way out
+        self.command_timer = np.zeros(n)
+        self.ref = None
+        self.reset(np.arange(n))
+
+    # -- state views ------------------------------------------------------------------------
+    @property
+    def q(self) -> np.ndarray:
+        return self.physics.qpos[:, self.index.qpos]
+
+    @property
+    def qdot(self) -> np.ndarray:
+        return self.physics.qvel[:, self.index.qvel]
+
+    def torso(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Noise-free torso position, quaternion, and world linear and angular velocity."""
+        qpos, qvel = self.physics.qpos, self.physics.qvel
+        quat = qpos[:, 3:7]
+        return qpos[:, :3], quat, qvel[:, :3], rotate(quat, qvel[:, 3:6])
+
+    # -- reset ------------------------------------------------------------------------------
+    def reset(self, ids: np.ndarray) -> None:
+        """Reference state initialisation for environments ``ids``."""
+        if ids.size == 0:
+            return
+        rng, task, n = self.rng, self.task, ids.size
+        self.command[ids] = self._sample_commands(n)
+        self.command_timer[ids] = task.sample_command_hold(rng, n)
+        self.phase[ids] = task.initial_phase(rng, n)
+        frame = np.zeros((n, 3))
+        frame[:, 2] = rng.uniform(-np.pi, np.pi, n)
+        self.path_frame[ids] = frame
+        ref, _ = task.reference(frame, self.phase[ids], self.command[ids])
+        q = np.clip(ref.q + rng.normal(0, self.cfg.init_joint_noise, ref.q.shape), ROBOT.lower, ROBOT.upper)
+        qpos = ref.qpos(self.model.qpos0, self.index.qpos)
+        qpos[:, self.index.qpos] = q
+        qvel = np.zeros((n, self.model.nv))
+        qvel[:, :3] = ref.torso_linvel
+        qvel[:, 3:6] = rotate_inverse(ref.torso_quat, ref.torso_angvel)
+        qvel[:, self.index.qvel] = ref.qdot
+        self.physics.set_state(ids, qpos, qvel)
+        self._randomize_models(ids)
+        self.actuators.reset(ids)
+        for i in ids:
+            self.physics.models[i].dof_armature[self.index.qvel] = self.actuators.armature[i]
+        if self.disturbances:
+            self.disturbances.reset(ids)
+        self.lowlevel.reset(q, ids)
+        held = target_to_action(q)
+        self.action_prev1[ids] = held
+        self.action_prev2[ids] = held
+        self.q_measured[ids] = q
+        self.tau[ids] = 0.0
+        self.episode_length[ids] = 0
+        self.physics.forward_sensors(ids, self._soles)
+
+    def _randomize_models(self, ids: np.ndarray) -> None:
+        if not self.cfg.randomize:
+            return
+        lo, hi = self.cfg.mass_range
+        flo, fhi = self.cfg.friction_range
+        for i in ids:
+            m = self.physics.models[i]
+            scale = self.rng.uniform(lo, hi, self.model.nbody)
+            m.body_mass[:] = self._base_mass * scale
+            m.body_inertia[:] = self._base_inertia * scale[:, None]
+            self.friction[i] = self.rng.uniform(flo, fhi)
+            m.geom_friction[self._floor, 0] = self.friction[i]
+
+    # -- step -------------------------------------------------------------------------------
+    def step(self, actions: np.ndarray):
+        cfg, ph, act = self.cfg, self.physics, self.actuators
+        a = np.clip(np.asarray(actions, dtype=float), -cfg.action_clip, cfg.action_clip)
+        self.lowlevel.set_target(action_to_target(a))
+        qdot_before = self.qdot.copy()
+        dt = self.model.opt.timestep
+        for _ in range(SUBSTEPS):
+            q, qdot = self.q, self.qdot
+            setpoint = self.lowlevel.setpoint(self.q_measured)
+            tau, tau_m = act.joint_torque(setpoint, q, qdot, dt)
+            ph.ctrl[:, self.index.ctrl] = tau
+            if self.disturbances:
+                self.disturbances.step(dt)
+                ph.xfrc[:, self._disturbed] = self.disturbances.wrenches()
+            ph.step()
+            self.q_measured = act.measure(self.q, self.qdot, tau_m)
+            self.tau = tau
+        qddot = (self.qdot - qdot_before) / DT
+        self.episode_length += 1
+
+        self._advance_task()
+        ref, _ = self.task.reference(self.path_frame, self.phase, self.command)
+        self.ref = ref
+        pos, quat, linvel, angvel = self.torso()
+        contact = np.stack([ph.sensor("left_foot_touch")[:, 0], ph.sensor("right_foot_touch")[:, 0]], 1) > 0
+        reward, terms = weighted_reward(RewardInputs(
+            pos, quat, linvel, angvel, self.q, self.qdot, qddot, self.tau, contact,
+            a, self.action_prev1, self.action_prev2, ref, self.phase), self.task.boosts)
+
+        fell = ((ph.sensor("torso_ground")[:, 0] > 0) | (ph.sensor("head_ground")[:, 0] > 0)
+                | (ph.sensor("head_torso")[:, 0] > 0))
+        deviated = np.zeros_like(fell)
+        if cfg.terminate_on_deviation:
+            deviated = ((np.abs(pos[:, 2] - ref.torso_pos[:, 2]) > cfg.max_torso_height_error)
+                        | (np.linalg.norm(box_minus(quat, ref.torso_quat), axis=1) > cfg.max_orientation_error))
+        terminated = fell | deviated | ~np.isfinite(ph.state).all(axis=1)
+        timeout = (self.episode_length >= self.max_episode_length) & ~terminated
+        done = terminated | timeout
+
+        self.action_prev2 = self.action_prev1
+        self.action_prev1 = a
+        info = {"terms": terms, "fell": float(fell.mean()), "deviated": float(deviated.mean())}
+        reset_ids = np.nonzero(done)[0]
+        self.reset(reset_ids)
+        return self.observations(), reward, terminated, timeout, info
+
+    def _sample_commands(self, n: int) -> np.ndarray:
+        cmd = self.task.sample_commands(self.rng, n)
+        if self.task.command_type is None or self.command_scale >= 1.0:
+            return cmd
+        default = self.task.command_type.default().to_array()
+        return default + self.command_scale * (cmd - default)
+
+    def _advance_task(self) -> None:
+        self.command_timer -= DT
+        resample = np.nonzero(self.command_timer <= 0)[0]
+        if resample.size:
+            self.command[resample] = self._sample_commands(resample.size)
+            self.command_timer[resample] = self.task.sample_command_hold(self.rng, resample.size)
+        pos, quat, _, _ = self.torso()
+        feet_xy = np.stack([self.physics.sensor("left_foot_pos")[:, :2],
+                            self.physics.sensor("right_foot_pos")[:, :2]], axis=1)
+        feet_yaw = np.stack([yaw_of(self.physics.sensor("left_foot_quat")),
+                             yaw_of(self.physics.sensor("right_foot_quat"))], axis=1)
+        frame, self.phase = self.task.advance(self.path_frame, self.phase, self.command,
+                                              pf.feet_frame(feet_xy, feet_yaw), DT)
+        self.path_frame = pf.project(frame, pos[:, :2], yaw_of(quat)) if self.task.project_path_frame else frame
+
+    # -- observations -----------------------------------------------------------------------
+    def observations(self) -> tuple[np.ndarray, np.ndarray]:
+        """(actor obs with sensor noise, privileged critic obs: noise-free obs + friction)."""
+        pos, quat, linvel, angvel = self.torso()
+        linvel_body = rotate_inverse(quat, linvel)
+        angvel_body = self.physics.qvel[:, 3:6]
+        n, rng, noise = self.num_envs, self.rng, self.noise
+        common = dict(action_prev1=self.action_prev1, action_prev2=self.action_prev2,
+                      path_frame=self.path_frame, phase=self.phase, command=self.command)
+        clean = build_observation(self.layout, pos, quat, linvel_body, angvel_body, self.q, self.qdot, **common)
+        if noise.orientation:
+            axis = rng.standard_normal((n, 3))
+            angle = noise.orientation * rng.standard_normal((n, 1))
+            half = 0.5 * angle
+            unit = axis / np.linalg.norm(axis, axis=1, keepdims=True)
+            quat = quat_mul(quat, np.concatenate([np.cos(half), np.sin(half) * unit], axis=1))
+        actor = build_observation(
+            self.layout, pos, quat,
+            linvel_body + noise.linvel * rng.standard_normal((n, 3)),
+            angvel_body + noise.angvel * rng.standard_normal((n, 3)),
+            self.q_measured, self.qdot + noise.joint_velocity * rng.standard_normal(self.qdot.shape), **common)
+        critic = np.concatenate([clean, self.friction[:, None].astype(np.float32)], axis=1)
+        return actor, critic
+
+    def close(self) -> None:
+        self.physics.close()

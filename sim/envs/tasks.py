@@ -1,0 +1,139 @@
+"""The three motion types as training tasks: commands, phase, path frame and reference.
+
+Every path-frame and phase update goes through puppet.control (the runtime
+uses the same functions); the references come from sim.reference.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from puppet.control import path_frame as pf
+from puppet.control import phase as ph
+from puppet.control.commands import StandCommand, WalkCommand
+from sim.envs.rewards import WeightBoost
+
+
+def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float) -> np.ndarray:
+    """Uniform over the declared ranges; each entry is its default with probability p_default."""
+    lo, hi = ctype.lower(), ctype.upper()
+    out = rng.uniform(lo, hi, (n, lo.size))
+    keep_default = rng.random((n, lo.size)) < p_default
+    return np.where(keep_default, ctype.default().to_array(), out)
+
+
+class StandTask:
+    """Perpetual: standing under random head and torso commands."""
+
+    kind = "perpetual"
+    command_type = StandCommand
+    command_size = len(StandCommand.names())
+    episode_seconds = 12.0
+    boosts: tuple[WeightBoost, ...] = ()
+    project_path_frame = True
+
+    def __init__(self):
+        from sim.reference.standing import StandingReference
+
+        self.generator = StandingReference()
+
+    def sample_commands(self, rng, n):
+        return _uniform_commands(StandCommand, rng, n, p_default=0.3)
+
+    def sample_command_hold(self, rng, n):
+        return rng.uniform(1.0, 4.0, n)
+
+    def initial_phase(self, rng, n):
+        return np.zeros(n)
+
+    def advance(self, frame, phase, command, feet_frame, dt):
+        return pf.converge(frame, feet_frame, dt), phase
+
+    def reference(self, frame, phase, command):
+        return self.generator.evaluate(frame, command), None
+
+
+class WalkTask:
+    """Periodic: walking at random path velocities with head commands."""
+
+    kind = "periodic"
+    command_type = WalkCommand
+    command_size = len(WalkCommand.names())
+    episode_seconds = 12.0
+    boosts: tuple[WeightBoost, ...] = ()
+    project_path_frame = True
+
+    def __init__(self):
+        from sim.reference.walking import WalkingReference
+
+        self.generator = WalkingReference()
+
+    def sample_commands(self, rng, n):
+        cmd = _uniform_commands(WalkCommand, rng, n, p_default=0.15)
+        # A third of the time only one velocity axis is active: clean forward, sideways or turning.
+        names = WalkCommand.names()
+        vel = [names.index(k) for k in ("vx", "vy", "yaw_rate")]
+        single = rng.random(n) < 0.33
+        axis = rng.integers(0, 3, n)
+        for k, col in enumerate(vel):
+            cmd[single & (axis != k), col] = 0.0
+        return cmd
+
+    def sample_command_hold(self, rng, n):
+        return rng.uniform(2.0, 6.0, n)
+
+    def initial_phase(self, rng, n):
+        return rng.random(n)
+
+    def advance(self, frame, phase, command, feet_frame, dt):
+        names = WalkCommand.names()
+        v = command[:, [names.index("vx"), names.index("vy")]]
+        w = command[:, names.index("yaw_rate")]
+        _, rate = self.generator.evaluate(frame, phase, command)
+        return pf.integrate(frame, v, w, dt), ph.advance_periodic(phase, rate, dt)
+
+    def reference(self, frame, phase, command):
+        return self.generator.evaluate(frame, phase, command)
+
+
+class EpisodicTask:
+    """Episodic: one authored motion from start to end; the path frame is the start frame."""
+
+    kind = "episodic"
+    command_type = None
+    command_size = 0
+    project_path_frame = False
+
+    def __init__(self, name: str):
+        from sim.reference.episodic import EpisodicMotion
+
+        self.name = name
+        self.motion = EpisodicMotion.load(name)
+        self.episode_seconds = self.motion.duration + 0.5
+        self.boosts = tuple(WeightBoost(**b) if isinstance(b, dict) else b
+                            for b in getattr(self.motion, "boosts", ()))
+
+    def sample_commands(self, rng, n):
+        return np.zeros((n, 0))
+
+    def sample_command_hold(self, rng, n):
+        return np.full(n, np.inf)
+
+    def initial_phase(self, rng, n):
+        # Reference state initialisation along the whole motion, with extra weight on its start.
+        return np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.0, 0.95, n))
+
+    def advance(self, frame, phase, command, feet_frame, dt):
+        return frame, ph.advance_episodic(phase, self.motion.duration, dt)
+
+    def reference(self, frame, phase, command):
+        return self.motion.evaluate(frame, phase), None
+
+
+def make_task(name: str):
+    """'standing', 'walking' or an episodic motion id (see sim/motions/)."""
+    if name == "standing":
+        return StandTask()
+    if name == "walking":
+        return WalkTask()
+    return EpisodicTask(name)

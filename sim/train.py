@@ -1,0 +1,277 @@
+"""Train a policy with PPO (rsl_rl) on the vectorised twin environments.
+
+    python -m sim.train standing --budget-minutes 60        # start or resume
+    python -m sim.train walking --num-envs 512 --iterations 2000
+    python -m sim.train jump --fresh                        # ignore an existing checkpoint
+
+Resumable: every ``--save-every`` iterations and at the end (budget reached,
+Ctrl-C) the run writes ``runs/<task>/checkpoint.pt`` (networks, optimiser,
+iteration, sample count, wall time) and appends progress to
+``runs/<task>/log.jsonl``; the resolved configuration is saved beside them.
+Start again with the same command to continue. ``--checkpoint-dir`` can point
+at a committed folder (policies/checkpoints/) so the next session resumes.
+
+PPO hyperparameters follow the paper's table (clip 0.2, entropy 0, gamma 0.99,
+lambda 0.95, desired KL 0.01 with the adaptive learning rate, max grad norm
+1.0, 5 epochs, 4 mini-batches); the batch (envs x steps) and network width
+are sized for a 2-core CPU (see --help).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import logging
+import signal
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+from tensordict import TensorDict
+
+from sim.envs.env import EnvConfig, PuppetEnv
+from sim.envs.tasks import make_task
+
+log = logging.getLogger("sim.train")
+REPO = Path(__file__).resolve().parents[1]
+
+
+@dataclass
+class TrainConfig:
+    task: str = "standing"
+    num_envs: int = 512
+    steps_per_env: int = 24
+    hidden: tuple[int, ...] = (256, 256, 256)
+    learning_rate: float = 1e-3
+    init_std: float = 0.25
+    iterations: int = 100_000
+    budget_minutes: float = 0.0  # 0: no wall-clock budget
+    save_every: int = 25
+    curriculum_iterations: int = 1500  # disturbances ramp in linearly over these (paper)
+    command_curriculum_iterations: int = 400  # command ranges widen from 10 % to 100 % over these
+    seed: int = 0
+    num_threads: int = 2
+    checkpoint_dir: str = ""  # default runs/<task>
+
+    def run_dir(self) -> Path:
+        return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
+
+
+def rsl_config(cfg: TrainConfig) -> dict:
+    mlp = {"class_name": "rsl_rl.models.MLPModel", "hidden_dims": list(cfg.hidden), "activation": "elu",
+           "obs_normalization": False}
+    return {
+        "num_steps_per_env": cfg.steps_per_env,
+        "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+        "algorithm": {
+            "class_name": "rsl_rl.algorithms.PPO",
+            "num_learning_epochs": 5, "num_mini_batches": 4, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
+            "value_loss_coef": 1.0, "entropy_coef": 0.0, "learning_rate": cfg.learning_rate,
+            "max_grad_norm": 1.0, "schedule": "adaptive", "desired_kl": 0.01, "use_clipped_value_loss": True,
+        },
+        "actor": {**mlp, "distribution_cfg": {"class_name": "rsl_rl.modules.distribution.GaussianDistribution",
+                                              "init_std": cfg.init_std}},
+        "critic": dict(mlp),
+        "multi_gpu": None,
+    }
+
+
+class RslEnv:
+    """Adapts PuppetEnv (numpy) to rsl_rl's VecEnv (torch TensorDicts)."""
+
+    def __init__(self, env: PuppetEnv):
+        self.env = env
+        self.num_envs = env.num_envs
+        self.num_actions = env.num_actions
+        self.max_episode_length = env.max_episode_length
+        self.episode_length_buf = torch.zeros(env.num_envs, dtype=torch.long)
+        self.device = "cpu"
+        self.cfg = {}
+        self._obs = self._pack(*env.observations())
+
+    def _pack(self, actor: np.ndarray, critic: np.ndarray) -> TensorDict:
+        return TensorDict({"policy": torch.from_numpy(actor), "critic": torch.from_numpy(critic)},
+                          batch_size=[self.num_envs])
+
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def step(self, actions: torch.Tensor):
+        (actor, critic), reward, terminated, timeout, info = self.env.step(actions.numpy())
+        self._obs = self._pack(actor, critic)
+        self.episode_length_buf = torch.from_numpy(self.env.episode_length.copy())
+        dones = torch.from_numpy(terminated | timeout)
+        extras = {"time_outs": torch.from_numpy(timeout), "info": info}
+        return self._obs, torch.from_numpy(reward.astype(np.float32)), dones, extras
+
+
+def git_commit() -> str:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
+                              text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+class Trainer:
+    def __init__(self, cfg: TrainConfig):
+        from rsl_rl.algorithms import PPO
+
+        torch.manual_seed(cfg.seed)
+        torch.set_num_threads(max(1, cfg.num_threads))
+        self.cfg = cfg
+        self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
+                                                            num_threads=cfg.num_threads))
+        self.vec = RslEnv(self.env)
+        self.rsl_cfg = rsl_config(cfg)
+        self.alg = PPO.construct_algorithm(self.vec.get_observations(), self.vec, self.rsl_cfg, "cpu")
+        self.iteration = 0
+        self.samples = 0
+        self.wall_seconds = 0.0
+        self.dir = cfg.run_dir()
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._stop = False
+
+    # -- checkpoints ----------------------------------------------------------------------
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.dir / "checkpoint.pt"
+
+    def save(self) -> None:
+        state = self.alg.save()
+        state.update(iteration=self.iteration, samples=self.samples, wall_seconds=self.wall_seconds,
+                     config=dataclasses.asdict(self.cfg), commit=git_commit())
+        tmp = self.checkpoint_path.with_suffix(".tmp")
+        torch.save(state, tmp)
+        tmp.replace(self.checkpoint_path)  # never leave a half-written checkpoint
+
+    def load(self) -> bool:
+        if not self.checkpoint_path.is_file():
+            return False
+        state = torch.load(self.checkpoint_path, weights_only=False)
+        saved = state.get("config", {})
+        for key in ("task", "hidden"):
+            if key in saved and tuple(np.atleast_1d(saved[key])) != tuple(np.atleast_1d(getattr(self.cfg, key))):
+                raise SystemExit(f"{self.checkpoint_path}: saved {key}={saved[key]!r} does not match "
+                                 f"{getattr(self.cfg, key)!r}; use --fresh or another --checkpoint-dir")
+        self.alg.load(state, None, True)
+        self.iteration = state["iteration"]
+        self.samples = state["samples"]
+        self.wall_seconds = state["wall_seconds"]
+        return True
+
+    # -- loop -----------------------------------------------------------------------------
+    def train(self) -> None:
+        cfg = self.cfg
+        (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
+        signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
+        start_wall = time.time()
+        budget = cfg.budget_minutes * 60 if cfg.budget_minutes > 0 else float("inf")
+        obs = self.vec.get_observations()
+        self.alg.train_mode()
+        episode_reward = np.zeros(self.env.num_envs)
+        finished_rewards: list[float] = []
+        finished_lengths: list[int] = []
+        logf = (self.dir / "log.jsonl").open("a")
+        try:
+            while self.iteration < cfg.iterations and not self._stop:
+                t0 = time.time()
+                if self.env.disturbances:
+                    self.env.disturbances.scale = min(1.0, self.iteration / max(1, cfg.curriculum_iterations))
+                self.env.command_scale = min(1.0, 0.1 + 0.9 * self.iteration / max(1, cfg.command_curriculum_iterations))
+                terms: dict[str, float] = {}
+                fell = 0.0
+                with torch.inference_mode():
+                    for _ in range(cfg.steps_per_env):
+                        lengths_before = self.env.episode_length.copy()
+                        actions = self.alg.act(obs)
+                        obs, rewards, dones, extras = self.vec.step(actions)
+                        self.alg.process_env_step(obs, rewards, dones, extras)
+                        episode_reward += rewards.numpy()
+                        done = dones.numpy()
+                        finished_rewards.extend(episode_reward[done].tolist())
+                        finished_lengths.extend((lengths_before[done] + 1).tolist())
+                        episode_reward[done] = 0.0
+                        info = extras["info"]
+                        fell += info["fell"] / cfg.steps_per_env
+                        for k, v in info["terms"].items():
+                            terms[k] = terms.get(k, 0.0) + v / cfg.steps_per_env
+                    self.alg.compute_returns(obs)
+                collect = time.time() - t0
+                losses, _ = self.alg.update()
+                self.iteration += 1
+                self.samples += cfg.num_envs * cfg.steps_per_env
+                elapsed = time.time() - t0
+                self.wall_seconds += elapsed
+                finished_rewards, finished_lengths = finished_rewards[-200:], finished_lengths[-200:]
+                record = {
+                    "iteration": self.iteration, "samples": self.samples, "wall_s": round(self.wall_seconds, 1),
+                    "steps_per_s": round(cfg.num_envs * cfg.steps_per_env / elapsed),
+                    "collect_s": round(collect, 2), "update_s": round(elapsed - collect, 2),
+                    "episode_reward": float(np.mean(finished_rewards)) if finished_rewards else None,
+                    "episode_length": float(np.mean(finished_lengths)) if finished_lengths else None,
+                    "fall_rate_per_step": fell, "learning_rate": float(self.alg.learning_rate),
+                    "action_std": float(self.alg.get_policy().distribution.std.mean()) if hasattr(
+                        self.alg.get_policy().distribution, "std") else None,
+                    "losses": {k: float(v) for k, v in losses.items()},
+                    "terms": {k: round(v, 4) for k, v in terms.items()},
+                }
+                logf.write(json.dumps(record) + "\n")
+                logf.flush()
+                log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  fall %.4f  lr %.1e",
+                         self.iteration, self.samples / 1e6, record["steps_per_s"],
+                         sum(terms.values()), record["episode_length"] and round(record["episode_length"]),
+                         fell, record["learning_rate"])
+                if self.iteration % cfg.save_every == 0:
+                    self.save()
+                if time.time() - start_wall > budget:
+                    log.info("wall-clock budget reached")
+                    break
+        except KeyboardInterrupt:
+            log.info("interrupted")
+        finally:
+            self.save()
+            logf.close()
+            log.info("saved %s at iteration %d (%.1fM samples, %.1f h)", self.checkpoint_path,
+                     self.iteration, self.samples / 1e6, self.wall_seconds / 3600)
+
+
+def parse_args(argv=None) -> tuple[TrainConfig, bool]:
+    d = TrainConfig()
+    p = argparse.ArgumentParser(prog="python -m sim.train", description=__doc__.splitlines()[0])
+    p.add_argument("task", help="standing, walking, or an episodic motion id")
+    p.add_argument("--num-envs", type=int, default=d.num_envs)
+    p.add_argument("--steps-per-env", type=int, default=d.steps_per_env)
+    p.add_argument("--hidden", type=int, nargs="+", default=list(d.hidden), help="hidden layer widths")
+    p.add_argument("--learning-rate", type=float, default=d.learning_rate)
+    p.add_argument("--iterations", type=int, default=d.iterations, help="stop at this total iteration count")
+    p.add_argument("--budget-minutes", type=float, default=d.budget_minutes, help="wall-clock budget (0: none)")
+    p.add_argument("--save-every", type=int, default=d.save_every)
+    p.add_argument("--seed", type=int, default=d.seed)
+    p.add_argument("--threads", type=int, default=d.num_threads, dest="num_threads")
+    p.add_argument("--checkpoint-dir", default="", help="default runs/<task>")
+    p.add_argument("--fresh", action="store_true", help="do not resume from an existing checkpoint")
+    a = p.parse_args(argv)
+    fresh = a.fresh
+    del a.fresh
+    cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
+    return cfg, fresh
+
+
+def main(argv=None) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    cfg, fresh = parse_args(argv)
+    trainer = Trainer(cfg)
+    if not fresh and trainer.load():
+        log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
+                 trainer.samples / 1e6)
+    trainer.train()
+
+
+if __name__ == "__main__":
+    main()
