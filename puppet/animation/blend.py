@@ -89,7 +89,7 @@ class Playback:
         if self.released is not None:
             return t - self.released >= max(self.alpha_at_release * T_ALPHA,
                                             self.beta_at_release * T_BETA)
-        return not self.clip.sustain and not self.clip.loop and tau >= self.clip.duration
+        return not self.clip.sustain and not self.clip.loop and tau >= self.clip.duration - 1e-9
 
 
 def blend_clip(state: list[float], clip: Clip, tau: float, alpha: float, beta: float) -> None:
