@@ -261,13 +261,17 @@ class Kinematics:
         return np.stack([yaw, roll, pitch, knee, ankle_angle], axis=-1), foot_R
 
     def neck_ik(self, torso_pos: np.ndarray, torso_R: np.ndarray, head_z: np.ndarray,
-                head_R: np.ndarray) -> np.ndarray:
+                head_R: np.ndarray, reach_softness: float = 0.0) -> np.ndarray:
         """Neck angles (N, 4) (neck_forward, neck_pitch, neck_yaw, neck_roll) for a head target.
 
         head_z (N,) is the target height of the head joint centre (m), head_R (N, 3, 3) the
         target head orientation. Neck forward sets the height (the forward-leaning branch),
         the head joints the orientation. Unreachable targets give the nearest reachable
         height and the orientation clipped to the joint ranges.
+
+        ``reach_softness`` (m) > 0 replaces the hard height limit with a smooth minimum of
+        that width: at the top of its arc the neck angle changes without bound for a small
+        change of height, so moving targets (a head bob) need it to keep velocities bounded.
         """
         rel = np.swapaxes(torso_R, -1, -2) @ head_R  # = Ry(nf + np) Rz(yaw) Rx(roll)
         yaw = np.arcsin(np.clip(rel[:, 1, 0], -1, 1))
@@ -278,6 +282,8 @@ class Kinematics:
         rho = L * np.hypot(r3[:, 0], r3[:, 2])
         phi0 = np.arctan2(r3[:, 0], r3[:, 2])
         C = head_z - torso_pos[:, 2] - r3 @ self.neck_base
+        if reach_softness > 0:
+            C = 0.5 * (C + rho - np.sqrt((C - rho) ** 2 + reach_softness ** 2))
         forward = phi0 + np.arccos(np.clip(C / rho, -1, 1))
         lo, hi = self.robot.lower[self._neck_cols], self.robot.upper[self._neck_cols]
         forward = np.clip(forward, lo[0], hi[0])

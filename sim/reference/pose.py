@@ -23,16 +23,15 @@ class PoseTargets:
     """Task-space targets for N poses (world coordinates, metres, radians).
 
     torso_pos (N, 3), torso_R (N, 3, 3); ankle (N, 2, 3) ankle targets (left, right) for a
-    flat foot; foot_x (N, 2, 3) unit forward axes of the feet; grounded (N, 2) bool, feet
-    whose ankle height is corrected for the sole rolling on the floor; head_z (N,) head joint
-    centre height; head_R (N, 3, 3) head orientation.
+    flat foot (the solver lifts an ankle by as much as the foot's roll lowers its sole, so a
+    planted foot keeps touching the floor); foot_x (N, 2, 3) unit forward axes of the feet;
+    head_z (N,) head joint centre height; head_R (N, 3, 3) head orientation.
     """
 
     torso_pos: np.ndarray
     torso_R: np.ndarray
     ankle: np.ndarray
     foot_x: np.ndarray
-    grounded: np.ndarray
     head_z: np.ndarray
     head_R: np.ndarray
 
@@ -40,9 +39,11 @@ class PoseTargets:
 class PoseSolver:
     """Joint angles for ``PoseTargets``; clipped to the ROBOT joint ranges."""
 
-    def __init__(self, kin: Kinematics | None = None, ground_iterations: int = 2):
+    def __init__(self, kin: Kinematics | None = None, ground_iterations: int = 2,
+                 reach_softness: float = 0.0):
         self.kin = kin if kin is not None else Kinematics()
         self.ground_iterations = ground_iterations
+        self.reach_softness = reach_softness  # m, see Kinematics.neck_ik
         self.flat_bottom = float(self.kin.sole_bottom(np.eye(3)[None])[0])  # m, below the ankle
         self.lower, self.upper = self.kin.robot.lower, self.kin.robot.upper
         self._gain: float | None = None  # CoM-per-torso shift, measured on first balance()
@@ -54,10 +55,10 @@ class PoseSolver:
         for side in (0, 1):
             ankle = t.ankle[:, side].copy()
             legs, R = kin.leg_ik(side, t.torso_pos, t.torso_R, ankle, t.foot_x[:, side])
-            g = t.grounded[:, side]
-            for _ in range(self.ground_iterations if np.any(g) else 0):
-                # A rolled or pitched sole reaches lower than a flat one: lift the ankle by that.
-                lift = np.where(g, self.flat_bottom - kin.sole_bottom(R), 0.0)
+            for _ in range(self.ground_iterations):
+                # A rolled or pitched sole reaches lower than a flat one: lift the ankle by that
+                # (for swing feet too, so the correction never switches on or off).
+                lift = self.flat_bottom - kin.sole_bottom(R)
                 ankle[:, 2] = t.ankle[:, side, 2] + lift
                 legs, R = kin.leg_ik(side, t.torso_pos, t.torso_R, ankle, t.foot_x[:, side])
             q[:, kin.leg_columns[side]] = legs
@@ -68,7 +69,8 @@ class PoseSolver:
         """(N, J) joint angles, clipped to the joint ranges."""
         n = t.torso_pos.shape[0]
         q = np.zeros((n, self.kin.robot.num_joints))
-        q[:, self.kin.neck_columns] = self.kin.neck_ik(t.torso_pos, t.torso_R, t.head_z, t.head_R)
+        q[:, self.kin.neck_columns] = self.kin.neck_ik(t.torso_pos, t.torso_R, t.head_z, t.head_R,
+                                                       self.reach_softness)
         self.legs(t, q)
         return np.clip(q, self.lower, self.upper)
 

@@ -68,7 +68,6 @@ class StandingReference:
         ankle[:, :, 2] = self.ankle_height
         foot_x = np.repeat(Rz[:, None, :, 0], 2, axis=1)
         return PoseTargets(torso_pos=torso_pos, torso_R=torso_R, ankle=ankle, foot_x=foot_x,
-                           grounded=np.ones((n, 2), bool),
                            head_z=self.nominal_head_z + c["head_height"], head_R=head_R)
 
     def support_centre_world(self, path_frame: np.ndarray) -> np.ndarray:

@@ -43,7 +43,8 @@ __all__ = ["WalkingGenerator", "WalkingReference", "LEFT_STEP_PHASE", "RIGHT_STE
 _CMD = {name: i for i, name in enumerate(WalkCommand.names())}
 _VEL = [_CMD["vx"], _CMD["vy"], _CMD["yaw_rate"]]
 _HEAD = [_CMD["head_height"], _CMD["head_roll"], _CMD["head_pitch"], _CMD["head_yaw"]]
-GENERATOR_VERSION = "1"  # bump when the generator changes, to invalidate cached tables
+GENERATOR_VERSION = "3"
+HEAD_REACH_SOFTNESS = 0.01  # m, soft limit of the head height at the neck's reach (bobbing)  # bump when the generator changes, to invalidate cached tables
 
 
 class WalkingGenerator:
@@ -53,7 +54,7 @@ class WalkingGenerator:
                  balance_iterations: int = 3, fourier_samples: int = 128):
         self.gait = gait if gait is not None else GaitSamples.load(DEFAULT_GAIT)
         self.standing = standing if standing is not None else StandingReference()
-        self.solver: PoseSolver = self.standing.solver
+        self.solver = PoseSolver(self.standing.kin, reach_softness=HEAD_REACH_SOFTNESS)
         self.kin = self.solver.kin
         self.balance_iterations = balance_iterations
         self.fourier_samples = fourier_samples
@@ -89,12 +90,13 @@ class WalkingGenerator:
         torso_R = euler_zyx(roll, p.torso_pitch, twist)
         z = p.torso_height + p.torso_bob * np.cos(two)
         torso_pos = np.concatenate([com_xy - self.torso_to_com_xy, z[:, None]], axis=-1)
-        head_z = (p.torso_height + self.head_above_torso - p.head_drop
+        # The head rides on the torso's bob, lowered by head_drop, with its own bob on top.
+        head_z = (z + self.head_above_torso - p.head_drop
                   + p.head_bob * np.cos(two - 4 * np.pi * p.head_bob_lag))
         foot_x = np.stack([np.cos(f.yaw), np.sin(f.yaw), np.zeros_like(f.yaw)], axis=-1)
         n = phase.shape[0]
         return PoseTargets(torso_pos=torso_pos, torso_R=torso_R, ankle=f.ankle, foot_x=foot_x,
-                           grounded=f.contact, head_z=head_z,
+                           head_z=head_z,
                            head_R=np.broadcast_to(np.eye(3), (n, 3, 3)).copy()), f
 
     def _pose(self, phase: np.ndarray, v: np.ndarray, p: GaitParams, width: np.ndarray,
@@ -156,13 +158,17 @@ def _to_world(solver: PoseSolver, path_frame: np.ndarray, cmd: np.ndarray, s: di
     q = s["q"].copy()
     qdot = s["qdot"].copy()
     neck = kin.neck_columns
-    q[:, neck] = kin.neck_ik(torso_pos, torso_R, head_z, head_R)
+
+    def neck_at(pos: np.ndarray, R: np.ndarray, z: np.ndarray, R_head: np.ndarray) -> np.ndarray:
+        return kin.neck_ik(pos, R, z, R_head, reach_softness=HEAD_REACH_SOFTNESS)
+
+    q[:, neck] = neck_at(torso_pos, torso_R, head_z, head_R)
     dt = 1e-3
     turn = rot_axis(2, cmd[:, _CMD["yaw_rate"]] * dt)
-    ahead = kin.neck_ik(torso_pos + linvel * dt, rotation_exp(angvel * dt) @ torso_R,
-                        head_z + s["head_zdot"] * dt, turn @ head_R)
-    behind = kin.neck_ik(torso_pos - linvel * dt, rotation_exp(-angvel * dt) @ torso_R,
-                         head_z - s["head_zdot"] * dt, np.swapaxes(turn, -1, -2) @ head_R)
+    ahead = neck_at(torso_pos + linvel * dt, rotation_exp(angvel * dt) @ torso_R,
+                    head_z + s["head_zdot"] * dt, turn @ head_R)
+    behind = neck_at(torso_pos - linvel * dt, rotation_exp(-angvel * dt) @ torso_R,
+                     head_z - s["head_zdot"] * dt, np.swapaxes(turn, -1, -2) @ head_R)
     qdot[:, neck] = (ahead - behind) / (2 * dt)
     return RefState(torso_pos=torso_pos, torso_quat=matrix_to_quat(torso_R), torso_linvel=linvel,
                     torso_angvel=angvel, q=q, qdot=qdot, contact=np.asarray(s["contact"], bool))
@@ -201,12 +207,14 @@ class WalkingReference:
         self.generator = WalkingGenerator(self.gait)
         self.solver = self.generator.solver
         lo, hi = WalkCommand.lower(), WalkCommand.upper()
+        # Phase varies fastest, so each build chunk holds whole cycles of a few commands.
         self.axes = (
-            Axis("phase", 0.0, 1.0, phase_points, periodic=True),
             Axis("vx", lo[_CMD["vx"]], hi[_CMD["vx"]], vx_points),
             Axis("vy", lo[_CMD["vy"]], hi[_CMD["vy"]], vy_points),
             Axis("yaw_rate", lo[_CMD["yaw_rate"]], hi[_CMD["yaw_rate"]], yaw_points),
+            Axis("phase", 0.0, 1.0, phase_points, periodic=True),
         )
+        self._legs = np.concatenate(self.solver.kin.leg_columns)
         robot = self.solver.kin.robot
         key = hashlib.sha256("|".join([
             self.gait.digest, robot.hash(), hashlib.sha256(MODEL_PATH.read_bytes()).hexdigest(),
@@ -214,14 +222,13 @@ class WalkingReference:
         kwargs = {} if cache_dir is None else {"cache_dir": Path(cache_dir)}
         self.table = cached_table(key, self.axes, self._sample, chunk=phase_points * 64,
                                   label="walk", **kwargs)
-        self._legs = np.concatenate(self.solver.kin.leg_columns)
 
     def _sample(self, points: np.ndarray) -> np.ndarray:
-        """Table features (M, F) at grid points (M, 4) = (phase, vx, vy, yaw_rate)."""
-        v = points[:, 1:]
+        """Table features (M, F) at grid points (M, 4) = (vx, vy, yaw_rate, phase)."""
+        v = points[:, :3]
         unique, rows = np.unique(v, axis=0, return_inverse=True)
         plan = self.generator.plan(unique)
-        s = self.generator.path_state(points[:, 0], v, plan=plan, rows=rows.reshape(-1))
+        s = self.generator.path_state(points[:, 3], v, plan=plan, rows=rows.reshape(-1))
         return np.concatenate([
             s["torso_pos"], matrix_to_quat(s["torso_R"]), s["linvel"], s["angvel"],
             s["q"][:, self._legs], s["qdot"][:, self._legs], s["contact"].astype(float),
@@ -245,7 +252,7 @@ class WalkingReference:
                  ) -> tuple[RefState, np.ndarray]:
         cmd = _clip_cmd(cmd)
         phase = np.asarray(phase, dtype=float).reshape(-1)
-        s = self._unpack(self.table.lookup(np.concatenate([phase[:, None], cmd[:, _VEL]], -1)))
+        s = self._unpack(self.table.lookup(np.concatenate([cmd[:, _VEL], phase[:, None]], -1)))
         return _to_world(self.solver, path_frame, cmd, s), self.phase_rate(cmd)
 
     def phase_rate(self, cmd: np.ndarray) -> np.ndarray:
