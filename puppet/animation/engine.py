@@ -314,13 +314,12 @@ class AnimationEngine:
         modulation = self.joystick.speed_modulation(velocity)
         show = state[:N_SHOW]
         self.joystick.modulate(show, modulation)
+        # Command extraction: standing from the configuration reached, walking from the target.
         if joystick == "peri":
-            config = self.joystick.peri(blended, axes)
+            config, head = self.joystick.peri(blended, axes)
         else:
             config = self.joystick.perp(blended, axes)
-
-        # Command extraction.
-        head = self.chain.forward(config.torso_pos, config.torso_quat, config.neck)
+            head = self.chain.forward(config.torso_pos, config.torso_quat, config.neck)
         h_roll, h_pitch, h_yaw = Q.to_zyx(Q.mul(self._nominal_head_inv, head.quat))
         t_roll, t_pitch, t_yaw = Q.to_zyx(config.torso_quat)
         head_cmd = {"head_height": head.height - self.chain.nominal_head.height,

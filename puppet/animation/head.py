@@ -92,6 +92,13 @@ class HeadChain:
                  sa * cy * cr + ca * sy * sr, ca * sy * cr - sa * cy * sr)
         return HeadPose(height, Q.mul(torso_quat, local))
 
+    def reach(self, torso_pos: tuple[float, float, float], torso_quat: Q.Quat) -> float:
+        """The highest head joint centre (m) the neck can reach from this torso pose."""
+        w, x, y, z = torso_quat
+        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        b = self.base
+        return torso_pos[2] + r30 * b[0] + r31 * b[1] + r32 * b[2] + self.length * math.hypot(r30, r32)
+
     def inverse(self, torso_pos: tuple[float, float, float], torso_quat: Q.Quat,
                 head: HeadPose) -> tuple[float, float, float, float]:
         """Neck joints that put the head at ``head`` for this torso, clipped to the joint ranges.

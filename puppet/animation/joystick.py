@@ -127,18 +127,26 @@ class JoystickLayer:
         g_pitch, g_yaw = self._gaze(axes)
         yaw += g_yaw - _clip(g_yaw, -cfg.yaw_knee, cfg.yaw_knee)
         pitch += g_pitch - _clip(g_pitch, -cfg.pitch_knee_up, cfg.pitch_knee_down)
-        torso_pos = (px, py, pz)
         torso_quat = Q.from_zyx(roll, pitch, yaw)
         target = self._head_target(head, axes, g_pitch, g_yaw)
+        # A head raised (D-pad up) past the neck's reach lifts the torso, within its height range.
+        lift = max(0.0, axes["head_height"]) * cfg.head_up
+        short = min(lift, target.height - self.chain.reach((px, py, pz), torso_quat))
+        if short > 0.0:
+            pz = max(pz, min(pz + short, _S["torso_height"].upper))
+        torso_pos = (px, py, pz)
         return Configuration(torso_pos, torso_quat, self.chain.inverse(torso_pos, torso_quat, target))
 
-    def peri(self, blended: Configuration, axes: dict[str, float]) -> Configuration:
-        """J_peri's configuration: nominal torso (the walk cycle's), head from the gaze controls."""
+    def peri(self, blended: Configuration, axes: dict[str, float]) -> tuple[Configuration, HeadPose]:
+        """J_peri: the configuration about the nominal torso (the walk cycle's) and the head
+        target. The walk cycle owns the torso, so the head commands come from the target,
+        an offset on the cycle's own head motion, rather than from this configuration."""
         torso_pos, torso_quat = self.chain.nominal_torso_pos, Q.IDENTITY
         head = self.chain.forward(torso_pos, torso_quat, blended.neck)
         g_pitch, g_yaw = self._gaze(axes)
         target = self._head_target(head, axes, g_pitch, g_yaw)
-        return Configuration(torso_pos, torso_quat, self.chain.inverse(torso_pos, torso_quat, target))
+        neck = self.chain.inverse(torso_pos, torso_quat, target)
+        return Configuration(torso_pos, torso_quat, neck), target
 
     def velocity(self, axes: dict[str, float], gain: float) -> Velocity:
         """J_peri's path velocity from the posture axes at velocity ``gain`` (0.5 or 1)."""
