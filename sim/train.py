@@ -216,7 +216,7 @@ class Trainer:
                     "episode_reward": float(np.mean(finished_rewards)) if finished_rewards else None,
                     "episode_length": float(np.mean(finished_lengths)) if finished_lengths else None,
                     "fall_rate_per_step": fell, "learning_rate": float(self.alg.learning_rate),
-                    "action_std": float(self.alg.get_policy().distribution.std.mean()) if hasattr(
+                    "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
                         self.alg.get_policy().distribution, "std") else None,
                     "losses": {k: float(v) for k, v in losses.items()},
                     "terms": {k: round(v, 4) for k, v in terms.items()},

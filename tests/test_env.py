@@ -1,0 +1,78 @@
+"""The training environment: runtime code path, resets, stepping, a training smoke run."""
+
+import json
+
+import numpy as np
+import pytest
+
+import puppet.control.lowlevel as lowlevel
+import puppet.control.observation as observation
+import sim.envs.env as env_module
+from puppet.control.rotations import rotate_inverse
+from puppet.robot import ROBOT
+from sim.envs.env import EnvConfig, PuppetEnv
+from sim.envs.tasks import StandTask
+
+
+@pytest.fixture(scope="module")
+def standing_env():
+    env = PuppetEnv(StandTask(), EnvConfig(num_envs=8, seed=1))
+    yield env
+    env.close()
+
+
+def test_env_uses_the_runtime_functions():
+    """One implementation: the environment calls the package's observation and action transform."""
+    assert env_module.build_observation is observation.build_observation
+    assert env_module.action_to_target is lowlevel.action_to_target
+    assert env_module.LowLevelController is lowlevel.LowLevelController
+
+
+def test_critic_observation_is_the_noise_free_runtime_observation(standing_env):
+    env = standing_env
+    actor, critic = env.observations()
+    pos, quat, linvel, _ = env.torso()
+    expected = observation.build_observation(
+        env.layout, pos, quat, rotate_inverse(quat, linvel), env.physics.qvel[:, 3:6], env.q, env.qdot,
+        env.action_prev1, env.action_prev2, env.path_frame, env.phase, env.command)
+    np.testing.assert_allclose(critic[:, :-1], expected)
+    np.testing.assert_allclose(critic[:, -1], env.friction)
+    assert actor.shape == expected.shape and not np.allclose(actor, expected)  # sensor noise
+
+
+def test_steps_without_nan_and_resets_fallen_robots(standing_env):
+    env = standing_env
+    for _ in range(40):
+        (actor, critic), reward, terminated, timeout, info = env.step(np.random.default_rng(0).normal(0, 0.3, (8, 14)))
+        assert np.isfinite(actor).all() and np.isfinite(reward).all()
+        assert reward.shape == (8,) and np.all(reward >= 0)
+    assert set(info["terms"]) >= {"survival", "neck_pos", "contact"}
+    assert np.all(env.episode_length <= env.max_episode_length)
+
+
+def test_reset_starts_on_the_reference_with_feet_on_the_ground():
+    env = PuppetEnv(StandTask(), EnvConfig(num_envs=6, seed=2, init_joint_noise=0.0, randomize=False))
+    ref, _ = env.task.reference(env.path_frame, env.phase, env.command)
+    np.testing.assert_allclose(env.q, ref.q, atol=1e-9)
+    feet_z = np.stack([env.physics.sensor("left_foot_pos")[:, 2], env.physics.sensor("right_foot_pos")[:, 2]])
+    assert np.all(feet_z > 0.015) and np.all(feet_z < 0.06)
+    np.testing.assert_allclose(env.action_prev1, lowlevel.target_to_action(ref.q), atol=1e-9)
+    env.close()
+
+
+def test_training_smoke_run_raises_the_reward(tmp_path):
+    """A few PPO iterations on a small standing batch: the mean step reward goes up."""
+    from sim.train import TrainConfig, Trainer
+
+    cfg = TrainConfig(task="standing", num_envs=64, steps_per_env=16, hidden=(64, 64), iterations=14,
+                      save_every=100, checkpoint_dir=str(tmp_path), seed=3)
+    trainer = Trainer(cfg)
+    trainer.train()
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    step_reward = [sum(r["terms"].values()) for r in log]
+    assert np.mean(step_reward[-3:]) > np.mean(step_reward[:3])
+    # Resumable: a new trainer continues from the checkpoint.
+    again = Trainer(cfg)
+    assert again.load() and again.iteration == 14 and again.samples == 14 * 64 * 16
+    trainer.env.close()
+    again.env.close()
