@@ -27,6 +27,7 @@ from __future__ import annotations
 import logging
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import mujoco
 
@@ -55,8 +56,7 @@ _ZERO_AXES = dict.fromkeys(AXIS_INTENTS, 0.0)
 _LAMP = SHOW_CHANNELS.index("lamp")
 
 
-@dataclass(frozen=True)
-class AudioCue:
+class AudioCue(NamedTuple):
     """An audio event: ``kind`` "play" (sound ``name``, from ``clip`` or the operator) or
     "level" (``name`` is the new audio level, "normal" or "low")."""
 
@@ -65,8 +65,7 @@ class AudioCue:
     clip: str = ""
 
 
-@dataclass(frozen=True)
-class ClipStatus:
+class ClipStatus(NamedTuple):
     """A triggered clip on the operator screen: playback time (s) and blend weights."""
 
     name: str
@@ -76,7 +75,7 @@ class ClipStatus:
     released: bool
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Diagnostics:
     """What the engine is doing, for the operator screen and the tests."""
 
@@ -93,7 +92,7 @@ class Diagnostics:
     axes: dict[str, float] = field(default_factory=dict)
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class EngineOutput:
     """One tick's result. ``requests``: mode requests ("stand", "walk_start", "walk_stop",
     "episodic:<name>", "motion_stop", "homing"), usually none. ``stand``/``walk``: g_perp and
@@ -117,20 +116,20 @@ class _Episodic:
     seen: bool = False
 
 
-def _ranges(cls) -> tuple[tuple[str, ...], list[float], list[float], list[float]]:
-    names = cls.names()
-    return (names, [cls.RANGES[n].lower for n in names], [cls.RANGES[n].upper for n in names],
-            [cls.RANGES[n].default for n in names])
+class _Clamp:
+    """Clamps values (in the command's field order) to the command type's declared ranges and
+    builds the command; a non-finite value becomes the field's default."""
 
+    def __init__(self, cls) -> None:
+        self.cls = cls
+        names = cls.names()
+        self.names = names
+        self.bounds = [(cls.RANGES[n].lower, cls.RANGES[n].upper, cls.RANGES[n].default)
+                       for n in names]
 
-def _clamped(cls, spec, values: dict[str, float]):
-    names, lo, hi, default = spec
-    out = []
-    for i, n in enumerate(names):
-        v = values[n]
-        out.append(default[i] if not math.isfinite(v) else lo[i] if v < lo[i] else hi[i] if v > hi[i]
-                   else v)
-    return cls(*out)
+    def __call__(self, values):
+        return self.cls(*[v if lo <= v <= hi else d if not math.isfinite(v) else lo if v < lo else hi
+                          for v, (lo, hi, d) in zip(values, self.bounds)])
 
 
 class AnimationEngine:
@@ -158,9 +157,15 @@ class AnimationEngine:
         base[QUAT:QUAT + 4] = Q.IDENTITY
         base[NECK:NECK + 4] = self.chain.nominal_neck
         self._base = base
-        self._stand_spec = _ranges(StandCommand)
-        self._walk_spec = _ranges(WalkCommand)
-        self._show_spec = _ranges(ShowCommand)
+        self._stand = _Clamp(StandCommand)
+        self._walk = _Clamp(WalkCommand)
+        self._show = _Clamp(ShowCommand)
+        head = ("head_height", "head_roll", "head_pitch", "head_yaw")
+        if (self._stand.names != head + ("torso_height", "torso_roll", "torso_pitch", "torso_yaw")
+                or self._walk.names != head + ("vx", "vy", "yaw_rate")
+                or self._show.names != SHOW_CHANNELS):
+            raise ValueError("the command field order in puppet/control/commands.py changed; "
+                             "update the extraction in puppet/animation/engine.py")
         self._nominal_head_inv = Q.conj(self.chain.nominal_head.quat)
         self.reset()
 
@@ -322,14 +327,11 @@ class AnimationEngine:
             head = self.chain.forward(config.torso_pos, config.torso_quat, config.neck)
         h_roll, h_pitch, h_yaw = Q.to_zyx(Q.mul(self._nominal_head_inv, head.quat))
         t_roll, t_pitch, t_yaw = Q.to_zyx(config.torso_quat)
-        head_cmd = {"head_height": head.height - self.chain.nominal_head.height,
-                    "head_roll": h_roll, "head_pitch": h_pitch, "head_yaw": h_yaw}
-        stand = _clamped(StandCommand, self._stand_spec, {
-            **head_cmd, "torso_height": config.torso_pos[2], "torso_roll": t_roll,
-            "torso_pitch": t_pitch, "torso_yaw": t_yaw})
-        walk = _clamped(WalkCommand, self._walk_spec, {
-            **head_cmd, "vx": velocity.vx, "vy": velocity.vy, "yaw_rate": velocity.yaw_rate})
-        show_cmd = _clamped(ShowCommand, self._show_spec, dict(zip(SHOW_CHANNELS, show)))
+        # Field order: StandCommand / WalkCommand (head fields first, checked at construction).
+        head_cmd = [head.height - self.chain.nominal_head.height, h_roll, h_pitch, h_yaw]
+        stand = self._stand(head_cmd + [config.torso_pos[2], t_roll, t_pitch, t_yaw])
+        walk = self._walk(head_cmd + [velocity.vx, velocity.vy, velocity.yaw_rate])
+        show_cmd = self._show(show)
 
         diagnostics = Diagnostics(
             mode=mode, clips=tuple(statuses), background=bg, joystick=joystick, lamp=lamp,

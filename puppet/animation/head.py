@@ -19,7 +19,7 @@ forward-leaning branch as ``Kinematics.neck_ik``) in plain floats, about
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import mujoco
 
@@ -29,8 +29,7 @@ from puppet.robot import ROBOT, RobotDescription
 NECK_ORDER = ("neck_forward", "neck_pitch", "neck_yaw", "neck_roll")
 
 
-@dataclass(frozen=True)
-class Configuration:
+class Configuration(NamedTuple):
     """The robot configuration c_t the engine works on (leg joints are not part of it).
 
     ``torso_pos`` (x, y, z) m and ``torso_quat`` (w, x, y, z) in path coordinates;
@@ -42,8 +41,7 @@ class Configuration:
     neck: tuple[float, ...]
 
 
-@dataclass(frozen=True)
-class HeadPose:
+class HeadPose(NamedTuple):
     """Head joint centre height (m, above the path frame's ground) and orientation (wxyz)."""
 
     height: float
@@ -108,17 +106,18 @@ class HeadChain:
         heights give the nearest reachable one; orientations beyond the joint ranges are
         clipped joint by joint.
         """
-        rel = Q.to_matrix_rows(Q.mul(Q.conj(torso_quat), head.quat))  # Ry(a) Rz(yaw) Rx(roll)
-        s = rel[1][0]
+        # rel = R_t^T R_h = Ry(a) Rz(yaw) Rx(roll); only five of its entries are needed.
+        w, x, y, z = Q.mul(Q.conj(torso_quat), head.quat)
+        s = 2 * (x * y + w * z)  # rel[1][0]
         yaw = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-        roll = math.atan2(-rel[1][2], rel[1][1])
-        pitch_sum = math.atan2(-rel[2][0], rel[0][0])
-        r3 = Q.to_matrix_rows(torso_quat)[2]
-        L = self.length
-        rho = L * math.hypot(r3[0], r3[2])
-        phi0 = math.atan2(r3[0], r3[2])
-        c = (head.height - torso_pos[2]
-             - (r3[0] * self.base[0] + r3[1] * self.base[1] + r3[2] * self.base[2]))
+        roll = math.atan2(-2 * (y * z - w * x), 1 - 2 * (x * x + z * z))  # -rel[1][2], rel[1][1]
+        pitch_sum = math.atan2(-2 * (x * z - w * y), 1 - 2 * (y * y + z * z))  # -rel[2][0], rel[0][0]
+        w, x, y, z = torso_quat
+        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        L, b = self.length, self.base
+        rho = L * math.hypot(r30, r32)
+        phi0 = math.atan2(r30, r32)
+        c = head.height - torso_pos[2] - (r30 * b[0] + r31 * b[1] + r32 * b[2])
         ratio = c / rho if rho > 1e-9 else 1.0
         fwd = phi0 + math.acos(1.0 if ratio > 1.0 else -1.0 if ratio < -1.0 else ratio)
         lo, hi = self.lower, self.upper

@@ -22,6 +22,7 @@ velocity gain, and near top speed the antennas duck back and the eyes narrow.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from puppet.animation import quat as Q
 from puppet.animation.clip import NECK, POS, QUAT, SHOW_CHANNELS
@@ -72,8 +73,7 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return lo if x < lo else hi if x > hi else x
 
 
-@dataclass(frozen=True)
-class Velocity:
+class Velocity(NamedTuple):
     """Path-frame velocity command: vx, vy (m/s), yaw rate (rad/s)."""
 
     vx: float = 0.0

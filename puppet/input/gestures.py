@@ -12,14 +12,13 @@ modifier was held then.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from typing import NamedTuple
 
 from puppet.input.frame import AXES, InputFrame
 from puppet.input.mapping import AXIS_INTENTS, Binding, ButtonMap
 
 
-@dataclass(frozen=True)
-class Intents:
+class Intents(NamedTuple):
     """What the operator asks for in one tick.
 
     ``actions``: discrete actions fired this tick, in map order (``stand``,
@@ -28,9 +27,9 @@ class Intents:
     """
 
     t: float
-    actions: tuple[str, ...] = ()
-    holds: frozenset[str] = frozenset()
-    axes: dict[str, float] = field(default_factory=lambda: dict.fromkeys(AXIS_INTENTS, 0.0))
+    actions: tuple[str, ...]
+    holds: frozenset[str]
+    axes: dict[str, float]
 
 
 def _held_inputs(frame: InputFrame) -> set[str]:
@@ -66,7 +65,7 @@ class Mapper:
     def update(self, frame: InputFrame, t: float) -> Intents:
         if not frame.connected:  # device lost: forget presses without firing their releases
             self.reset()
-            return Intents(t=t)
+            return Intents(t, (), frozenset(), dict.fromkeys(AXIS_INTENTS, 0.0))
         held = _held_inputs(frame)
         actions: list[str] = []
         holds: set[str] = set()
@@ -109,10 +108,11 @@ class Mapper:
             actions.sort()  # map order, whatever the input order
 
         axes = dict.fromkeys(AXIS_INTENTS, 0.0)
+        values = frame.axes
         for a in self.map.axes:
             if a.input is not None:
-                v = frame.axis(a.input) * a.scale
+                v = values.get(a.input, 0.0) * a.scale
             else:
                 v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
-            axes[a.intent] = max(-1.0, min(1.0, v))
+            axes[a.intent] = -1.0 if v < -1.0 else 1.0 if v > 1.0 else v
         return Intents(t=t, actions=tuple(a for _, a in actions), holds=frozenset(holds), axes=axes)
