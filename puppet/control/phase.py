@@ -46,3 +46,68 @@ def features(kind: str, phase: np.ndarray) -> np.ndarray:
 
 
 FEATURE_SIZES = {"perpetual": 0, "periodic": 2 * len(HARMONICS), "episodic": EPISODIC_BASES}
+
+
+class PhaseRateTable:
+    """The walking phase rate (cycles/s) sampled on a grid over velocity commands.
+
+    ``axes`` names the command fields of the grid (normally vx, vy, yaw_rate),
+    ``points`` holds each axis' increasing sample points and ``values`` the rates
+    on the full grid (shape = the axes' lengths). ``evaluate`` interpolates
+    multilinearly and clamps to the grid's edges. It travels inside walking policy
+    files (``to_metadata`` / ``from_metadata``) so that the runtime drives the phase
+    exactly as the reference did in training, without the reference tables.
+    """
+
+    def __init__(self, axes: tuple[str, ...], points: tuple[np.ndarray, ...], values: np.ndarray):
+        self.axes = tuple(axes)
+        self.points = tuple(np.asarray(p, dtype=float) for p in points)
+        self.values = np.asarray(values, dtype=float)
+        if len(self.axes) != len(self.points):
+            raise ValueError(f"phase-rate table: {len(self.axes)} axis names for {len(self.points)} axes")
+        shape = tuple(len(p) for p in self.points)
+        if self.values.shape != shape:
+            raise ValueError(f"phase-rate table: values have shape {self.values.shape}, the axes {shape}")
+        for name, p in zip(self.axes, self.points):
+            if p.ndim != 1 or len(p) < 2 or np.any(np.diff(p) <= 0):
+                raise ValueError(f"phase-rate table: axis {name!r} needs >= 2 increasing points")
+        if not np.all(np.isfinite(self.values)) or np.any(self.values <= 0):
+            raise ValueError("phase-rate table: every rate must be finite and > 0")
+
+    def evaluate(self, x: np.ndarray) -> np.ndarray:
+        """Rates (N,) at the points ``x`` (N, len(axes)) given in the order of ``axes``."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        n, d = x.shape[0], len(self.axes)
+        lower = np.empty((n, d), dtype=int)
+        frac = np.empty((n, d))
+        for k, p in enumerate(self.points):
+            xk = np.clip(x[:, k], p[0], p[-1])
+            i = np.clip(np.searchsorted(p, xk, side="right") - 1, 0, len(p) - 2)
+            lower[:, k] = i
+            frac[:, k] = (xk - p[i]) / (p[i + 1] - p[i])
+        out = np.zeros(n)
+        for corner in range(1 << d):
+            bits = [(corner >> k) & 1 for k in range(d)]
+            w = np.ones(n)
+            for k, b in enumerate(bits):
+                w = w * (frac[:, k] if b else 1.0 - frac[:, k])
+            out += w * self.values[tuple(lower[:, k] + b for k, b in enumerate(bits))]
+        return out
+
+    def to_metadata(self) -> dict:
+        return {"axes": list(self.axes), "points": [p.tolist() for p in self.points],
+                "values": self.values.reshape(-1).tolist()}
+
+    @classmethod
+    def from_metadata(cls, d: dict) -> "PhaseRateTable":
+        """Inverse of :meth:`to_metadata`; raises ValueError naming what is wrong."""
+        try:
+            axes, points, values = d["axes"], d["points"], d["values"]
+        except (KeyError, TypeError):
+            raise ValueError("phase-rate table needs 'axes', 'points' and 'values'") from None
+        points = tuple(np.asarray(p, dtype=float) for p in points)
+        shape = tuple(len(p) for p in points)
+        values = np.asarray(values, dtype=float)
+        if values.size != int(np.prod(shape)):
+            raise ValueError(f"phase-rate table: {values.size} values for a grid of shape {shape}")
+        return cls(tuple(axes), points, values.reshape(shape))
