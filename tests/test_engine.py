@@ -332,3 +332,20 @@ def test_engine_refuses_a_library_without_the_needed_clips(model, tmp_path):
     shutil.copy(CLIPS_DIR / "background.yaml", tmp_path)
     with pytest.raises(ClipError, match="missing: angry"):
         AnimationEngine(load_mapping("steamdeck"), ClipLibrary.load(tmp_path), model=model)
+
+
+def test_head_chain_matches_mujoco_and_inverts(engine, model):
+    data = mujoco.MjData(model)
+    chain = engine.chain
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        pos = tuple(rng.uniform(-0.2, 0.2, 2)) + (float(rng.uniform(0.25, 0.36)),)
+        roll, pitch, yaw = rng.uniform(-0.3, 0.3, 3)
+        quat = Q.from_zyx(roll, pitch, yaw)
+        # The inverse takes the forward-leaning branch: the neck leans forward of vertical.
+        neck = (float(-pitch + rng.uniform(0.1, 0.6)), *(float(v) for v in rng.uniform(-0.5, 0.5, 3)))
+        head = chain.forward(pos, quat, neck)
+        xpos, xquat = _head_world(model, data, Configuration(pos, quat, neck))
+        assert head.height == pytest.approx(xpos[2], abs=1e-12)
+        assert Q.angle_between(head.quat, xquat) < 1e-7
+        assert chain.inverse(pos, quat, head) == pytest.approx(neck, abs=1e-6)

@@ -74,11 +74,3 @@ def angle_between(a: Quat, b: Quat) -> float:
     """The rotation angle (rad, 0..pi) that takes orientation ``a`` to ``b``."""
     dot = abs(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
     return 2.0 * math.acos(min(1.0, dot))
-
-
-def to_matrix_rows(q: Quat) -> tuple[tuple[float, float, float], ...]:
-    """The rotation matrix as three row tuples."""
-    w, x, y, z = q
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)),
-            (2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)),
-            (2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)))
