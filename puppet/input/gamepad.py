@@ -6,8 +6,8 @@ fingers from ``CONTROLLERTOUCHPAD*`` events. Buttons and axes are read from the
 controller state on every poll. Events keep arriving while the window is not
 focused (``SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS``, set by ``init_pygame_input``).
 
-``poll`` takes only controller events from pygame's queue; other events
-(window, keyboard) stay for their own consumers.
+``poll`` takes only controller and joystick events from pygame's queue; other
+events (window, keyboard) stay for their own consumers.
 """
 
 from __future__ import annotations
@@ -69,11 +69,18 @@ class GamepadSource(InputSource):
         self._pad = None
         self._instance_id: int | None = None
         self._fingers: dict[tuple[int, int], Touch] = {}
+        # Device and touchpad events are handled; button/axis events (controller and raw
+        # joystick) are drained only, since the state is read from the controller directly.
         self._event_types = [
             pygame.CONTROLLERDEVICEADDED, pygame.CONTROLLERDEVICEREMOVED,
             pygame.CONTROLLERTOUCHPADDOWN, pygame.CONTROLLERTOUCHPADMOTION,
-            pygame.CONTROLLERTOUCHPADUP,
+            pygame.CONTROLLERTOUCHPADUP, pygame.CONTROLLERAXISMOTION,
+            pygame.CONTROLLERBUTTONDOWN, pygame.CONTROLLERBUTTONUP, pygame.JOYAXISMOTION,
+            pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP, pygame.JOYHATMOTION, pygame.JOYBALLMOTION,
+            pygame.JOYDEVICEADDED, pygame.JOYDEVICEREMOVED,
         ]
+        self._touch_types = {pygame.CONTROLLERTOUCHPADDOWN, pygame.CONTROLLERTOUCHPADMOTION,
+                             pygame.CONTROLLERTOUCHPADUP}
         self._open_first()
 
     @property
@@ -109,7 +116,7 @@ class GamepadSource(InputSource):
                 self._instance_id = None
                 self._fingers.clear()
                 self._open_first()
-        elif getattr(event, "instance_id", None) == self._instance_id:
+        elif event.type in self._touch_types and event.instance_id == self._instance_id:
             key = (int(event.touch_id), int(event.finger_id))
             if event.type == pg.CONTROLLERTOUCHPADUP:
                 self._fingers.pop(key, None)
