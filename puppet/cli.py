@@ -16,6 +16,7 @@ import sys
 COMMANDS: dict[str, tuple[str, str]] = {
     "twin": ("puppet.onboard.twin_demo", "show the digital twin in the viewer or render it to a video"),
     "operator": ("puppet.operator.app", "the operator's desktop app: puppeteer the robot live"),
+    "check": ("puppet.show.check", "validate show files, animation clips and button maps"),
 }
 
 
