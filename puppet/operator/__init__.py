@@ -1,0 +1,5 @@
+"""The operator's desktop app (``puppet operator``): see puppet/operator/app.py and docs/operator.md."""
+
+import os as _os
+
+_os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
