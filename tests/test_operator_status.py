@@ -9,7 +9,7 @@ from puppet.control.commands import ShowCommand, StandCommand
 from puppet.input.frame import InputFrame
 from puppet.input.mapping import load_mapping
 from puppet.operator.layout import Layout
-from puppet.operator.outbox import ROBOT_OFF, ROBOT_ON, Outbox
+from puppet.operator.outbox import HOMING_TIMEOUT_S, ROBOT_OFF, ROBOT_ON, Outbox
 from puppet.operator.status import (LINK_LOST_S, TelemetryMonitor, build_status, link_status,
                                     reported_mode, temp_level)
 from puppet.operator.twin_view import TwinView, hull, project
@@ -131,16 +131,43 @@ def test_outbox_turns_requests_into_policy_messages():
 def test_outbox_screen_buttons_and_audio():
     engine = AnimationEngine(load_mapping("keyboard"), ClipLibrary.load())
     box = Outbox()
-    on = box.step(_tick(engine, 0.0), (ROBOT_ON,)).policy
-    assert on.home and on.resume and on.mode == "stand" and not on.motion_stop
-    off = box.step(_tick(engine, 0.02), (ROBOT_OFF,)).policy
-    assert off.motion_stop and not off.home
+    off = box.step(_tick(engine, 0.0), (ROBOT_OFF,)).policy
+    assert off.motion_stop and not off.home and not off.resume
     with pytest.raises(ValueError, match="robot_on"):
-        box.step(_tick(engine, 0.04), ("dance",))
+        box.step(_tick(engine, 0.02), ("dance",))
     sent = box.step(_tick(engine, 0.06, ["key_m"]))  # audio level toggle
     assert [(a.action, a.level) for a in sent.audio] == [("level", "half")]
     sent = box.step(_tick(engine, 0.08, ["key_u"]))
     assert [(a.action, a.clip) for a in sent.audio] == [("play", "expressive")]
+
+
+def test_robot_on_homes_then_resumes():
+    engine = AnimationEngine(load_mapping("keyboard"), ClipLibrary.load())
+    box = Outbox()
+    away = ROBOT.nominal + 0.3
+    flags = []
+    for k, (policy, q) in enumerate([("fall", away), ("fall", away), ("motion_stop", away),
+                                     ("motion_stop", away), ("motion_stop", ROBOT.nominal + 0.01),
+                                     ("stand", ROBOT.nominal)]):
+        t = 0.02 * k
+        msg = box.step(_tick(engine, t), (ROBOT_ON,) if k == 0 else (), now=t, policy=policy,
+                       q=q).policy
+        flags.append((msg.home, msg.resume))
+    # fall: resume (-> motion stop); motion stop: home, wait until homed, resume once.
+    assert flags == [(False, True), (False, True), (True, False), (False, False), (False, True),
+                     (False, False)]
+    # Already running a policy: "robot on" only asks to stand.
+    msg = box.step(_tick(engine, 1.0), (ROBOT_ON,), now=1.0, policy="walk", q=away).policy
+    assert (msg.home, msg.resume, msg.mode) == (False, False, "stand")
+    # Homing that never arrives resumes after the timeout; "robot off" cancels the sequence.
+    box.step(_tick(engine, 2.0), (ROBOT_ON,), now=2.0, policy="startup", q=away)
+    late = box.step(_tick(engine, 2.0 + HOMING_TIMEOUT_S), now=2.0 + HOMING_TIMEOUT_S,
+                    policy="startup", q=away).policy
+    assert late.resume
+    box.step(_tick(engine, 20.0), (ROBOT_ON,), now=20.0, policy="startup", q=away)
+    box.step(_tick(engine, 20.02), (ROBOT_OFF,), now=20.02, policy="startup", q=away)
+    msg = box.step(_tick(engine, 20.04), now=20.04, policy="startup", q=ROBOT.nominal).policy
+    assert not msg.resume and not msg.home
 
 
 @pytest.fixture(scope="module")

@@ -249,7 +249,8 @@ class OperatorApp:
         engine = self.engine(self.device)
         out = engine.tick(frame, now, reported_mode(live.policy if live else None))
         buttons, self._buttons = tuple(self._buttons), []
-        sent = self.outbox.step(out, buttons)
+        sent = self.outbox.step(out, buttons, now=now, policy=live.policy if live else None,
+                                q=live.q if live else None)
         for msg in sent.all():
             self.link.put(msg)
         if now - self._last_heartbeat >= HEARTBEAT_PERIOD_S:
