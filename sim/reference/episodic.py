@@ -163,7 +163,7 @@ class EpisodicMotion:
         """Table features at phases (M, 1): the pose relative to the start frame."""
         t = phase[:, 0] * self.duration
         target, q, contact = self._pose(t)
-        h = 1e-3  # s
+        h = 1e-5  # s
         (tm, qm, _), (tp, qp, _) = self._pose(t - h), self._pose(t + h)
         # At the ends the curves are held: one-sided there, which is right (the motion rests).
         span = (np.minimum(t + h, self.duration) - np.maximum(t - h, 0.0))[:, None]
