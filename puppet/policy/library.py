@@ -57,6 +57,12 @@ class PolicyLibrary:
             return
         self.policies[mode] = policy
 
+    def disable(self, mode: str, reason: str) -> None:
+        """Take ``mode``'s policy out of service (it failed at runtime) until a restart."""
+        policy = self.policies.pop(mode, None)
+        if policy is not None:
+            self.refused[str(policy.path)] = f"{policy.path}: {reason}"
+
     def get(self, mode: str) -> Policy | None:
         return self.policies.get(mode)
 

@@ -1,0 +1,190 @@
+"""The onboard safety supervisor: the robot side is the authority over what reaches the drives.
+
+States (``SafetyState``) and what drives the actuators in each:
+
+=============  ===============================================  =========================
+state          meaning                                          actuators
+=============  ===============================================  =========================
+startup        before the operator's first ``resume``           frozen setpoints, high gains
+active         the operator's commands are obeyed               policies
+link_loss      no operator message for ``link_timeout_s``:      policies (standing with the
+               standing (the walk stops at double support),     default command)
+               then motion stop
+stopping       motion stop, first part: forced standing         stand policy, default command
+               for ``stop_stand_s``
+motion_stop    motion stop: setpoints frozen                    frozen setpoints, high gains
+fall           torso/head on the ground or tilt over the limit  frozen at the fall pose, low gains
+=============  ===============================================  =========================
+
+Motion stop overrides everything: it is entered from any state but ``fall``,
+and no command leaves it except an explicit ``resume`` (a rising edge sent by
+the operator). ``resume`` from ``fall`` leads to ``motion_stop``, from which
+the operator may ``home`` (slowly, to the default pose: only in ``startup`` and
+``motion_stop``) and ``resume`` again. Without a stand policy, motion stop
+freezes at once, and ``resume`` is refused.
+
+Times are the loop's clock (seconds); nothing here reads a clock.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from puppet.onboard.backend import RobotState
+from puppet.robot import ROBOT
+
+log = logging.getLogger(__name__)
+
+
+class SafetyState(str, Enum):
+    STARTUP = "startup"
+    ACTIVE = "active"
+    LINK_LOSS = "link_loss"
+    STOPPING = "stopping"
+    STOPPED = "motion_stop"
+    FALLEN = "fall"
+
+
+POLICY_STATES = (SafetyState.ACTIVE, SafetyState.LINK_LOSS, SafetyState.STOPPING)
+
+
+@dataclass(frozen=True)
+class SafetyConfig:
+    link_timeout_s: float = 0.25  # no valid operator message for this long: link loss
+    stop_stand_s: float = 0.5  # motion stop: stand this long, then freeze
+    frozen_gain: float = 2.0  # gain scale (kP, kD) of frozen setpoints
+    fall_gain: float = 0.3  # gain scale after a fall: compliant, not fighting the ground
+    tilt_limit: float = 0.8  # rad, torso z axis from vertical that counts as a fall
+    homing_speed: float = 0.25  # rad/s per joint towards the default pose
+
+    def __post_init__(self) -> None:
+        for name in ("link_timeout_s", "stop_stand_s", "frozen_gain", "fall_gain", "tilt_limit",
+                     "homing_speed"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"safety config: {name} must be > 0, got {getattr(self, name)}")
+
+
+def tilt(quat: np.ndarray) -> float:
+    """Angle (rad) between the torso's z axis and the world's vertical; quat wxyz."""
+    w, x, y, z = quat
+    zz = 1.0 - 2.0 * (x * x + y * y)  # R[2, 2]
+    return float(np.arccos(np.clip(zz / max(np.dot(quat, quat), 1e-12), -1.0, 1.0)))
+
+
+class Safety:
+    """The state machine above. The loop reports events and reads ``state``, ``frozen``, ``gain``."""
+
+    def __init__(self, config: SafetyConfig | None = None, initial_setpoints: np.ndarray | None = None,
+                 has_stand: bool = True):
+        self.config = config or SafetyConfig()
+        self.state = SafetyState.STARTUP
+        self.has_stand = has_stand
+        self.frozen = (ROBOT.nominal if initial_setpoints is None else
+                       np.asarray(initial_setpoints, dtype=float)).copy()
+        self.gain = self.config.frozen_gain
+        self.homing = False
+        self.entered = 0.0  # time the present state was entered
+        self.last_message: float | None = None
+        self.faults: set[str] = {"startup"}
+        self.events: list[tuple[float, str]] = []  # (time, "from->to") for tests and logs
+
+    # -- queries ----------------------------------------------------------------------------
+    @property
+    def runs_policy(self) -> bool:
+        return self.state in POLICY_STATES
+
+    @property
+    def obeys_operator(self) -> bool:
+        return self.state == SafetyState.ACTIVE
+
+    # -- events -----------------------------------------------------------------------------
+    def message(self, now: float) -> None:
+        """A valid operator message arrived (any type): the link is alive."""
+        self.last_message = now
+
+    def motion_stop(self, now: float, setpoints: np.ndarray, reason: str = "motion_stop") -> None:
+        """Request motion stop (operator, link loss or a failed stand policy)."""
+        self.faults.add(reason)
+        if self.state in (SafetyState.STARTUP, SafetyState.STOPPED):
+            self.homing = False  # stop moving; stay frozen where we are
+            return
+        if self.state == SafetyState.FALLEN or self.state == SafetyState.STOPPING:
+            return
+        if self.has_stand:
+            self._enter(SafetyState.STOPPING, now)
+        else:
+            self._freeze(now, setpoints)
+
+    def resume(self, now: float, state: RobotState) -> bool:
+        """The operator's explicit resume; returns True when policies take over now."""
+        if self.state == SafetyState.FALLEN:
+            self.frozen = state.q.copy()
+            self.gain = self.config.frozen_gain
+            self.faults.discard("fall")
+            self._enter(SafetyState.STOPPED, now)
+            return False
+        if self.state not in (SafetyState.STARTUP, SafetyState.STOPPED, SafetyState.LINK_LOSS):
+            return False
+        if not self.has_stand:
+            log.error("resume refused: there is no stand policy to hand over to")
+            self.faults.add("no_policy:stand")
+            return False
+        was_frozen = self.state != SafetyState.LINK_LOSS
+        self.homing = False
+        self.faults -= {"startup", "motion_stop", "link_loss"}
+        self._enter(SafetyState.ACTIVE, now)
+        return was_frozen
+
+    def home(self, now: float) -> bool:
+        """Start homing to the default pose; only in startup and motion stop."""
+        if self.state not in (SafetyState.STARTUP, SafetyState.STOPPED):
+            log.warning("home ignored in state %s: only at startup or in motion stop", self.state.value)
+            return False
+        self.homing = True
+        return True
+
+    def check(self, now: float, state: RobotState, setpoints: np.ndarray, standing: bool) -> None:
+        """Once per tick, before acting: falls, link loss, and the timed transitions."""
+        cfg = self.config
+        if self.state != SafetyState.FALLEN and (
+                state.body_ground_contact or tilt(state.torso_quat) > cfg.tilt_limit):
+            self.faults.add("fall")
+            self.frozen = state.q.copy()
+            self.gain = cfg.fall_gain
+            self.homing = False
+            self._enter(SafetyState.FALLEN, now)
+            return
+        if self.state == SafetyState.ACTIVE and (
+                self.last_message is None or now - self.last_message > cfg.link_timeout_s):
+            self.faults.add("link_loss")
+            self._enter(SafetyState.LINK_LOSS, now)
+        elif self.state == SafetyState.LINK_LOSS and standing:
+            self.motion_stop(now, setpoints, "link_loss")
+        elif self.state == SafetyState.STOPPING and now - self.entered >= cfg.stop_stand_s - 1e-9:
+            self._freeze(now, setpoints)
+
+    def frozen_output(self, dt: float) -> tuple[np.ndarray, float]:
+        """The setpoints (J,) and gain scale for one low-level step in a frozen state."""
+        if self.homing:
+            step = self.config.homing_speed * dt
+            self.frozen = self.frozen + np.clip(ROBOT.nominal - self.frozen, -step, step)
+            if np.allclose(self.frozen, ROBOT.nominal, atol=1e-12):
+                self.homing = False
+        return self.frozen, self.gain
+
+    # -- internals --------------------------------------------------------------------------
+    def _freeze(self, now: float, setpoints: np.ndarray) -> None:
+        self.frozen = np.asarray(setpoints, dtype=float).copy()
+        self.gain = self.config.frozen_gain
+        self._enter(SafetyState.STOPPED, now)
+
+    def _enter(self, new: SafetyState, now: float) -> None:
+        if new != self.state:
+            log.warning("safety %s -> %s at t=%.3f s", self.state.value, new.value, now)
+            self.events.append((now, f"{self.state.value}->{new.value}"))
+        self.state = new
+        self.entered = now

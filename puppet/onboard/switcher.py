@@ -1,0 +1,212 @@
+"""The policy switcher (paper, Runtime section): which policy acts, with what phase and path frame.
+
+Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
+
+* Walking starts with the phase at the step on the side of the commanded turn
+  (turning left: a left step), falling back to the side of the lateral
+  command, then to a left step.
+* A request to leave walking waits for the next double-support window of the
+  phase, so the swing finishes and the next policy starts with both feet down.
+* An episodic motion runs to its end (phase 1) and then forces standing; other
+  requests meanwhile are ignored. An episodic request starts a motion once
+  per request (a held request does not replay it).
+* Actions stay continuous: every policy sees the same a_{t-1}, a_{t-2}.
+* The path frame carries over: standing converges from where walking left it;
+  an episodic motion keeps the frame it started in.
+
+Per 50 Hz tick the loop calls ``update()`` (apply switching rules), ``act(state)``
+(observation -> action of the active policy) and, after the low-level steps,
+``advance(state)`` (path frame and phase), exactly as the training environment
+orders them. Path frame and phase use the shared code in puppet.control.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from puppet.control import path_frame as pf
+from puppet.control import phase as ph
+from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.kinematics import FeetKinematics
+from puppet.control.lowlevel import target_to_action
+from puppet.control.observation import build_observation
+from puppet.control.rotations import yaw_of
+from puppet.onboard.backend import RobotState
+from puppet.policy.library import PolicyLibrary
+from puppet.policy.policy import Policy
+from puppet.robot import POLICY_RATE_HZ, ROBOT
+
+log = logging.getLogger(__name__)
+
+DT = 1.0 / POLICY_RATE_HZ
+_WALK = WalkCommand.names()
+_VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
+
+
+class UnavailableMode(LookupError):
+    """A mode was requested that has no usable policy."""
+
+
+def clamp_command(policy: Policy, command: np.ndarray) -> np.ndarray:
+    """Clamp to the ranges the policy was trained on; a non-finite value becomes the default."""
+    lo, hi, default = policy.metadata.command_bounds()
+    command = np.asarray(command, dtype=float)
+    return np.where(np.isfinite(command), np.clip(command, lo, hi), default)
+
+
+class Switcher:
+    """Active policy, pending request, phase, path frame and action history of one robot."""
+
+    def __init__(self, library: PolicyLibrary, feet: FeetKinematics | None = None):
+        self.library = library
+        self.feet = feet or FeetKinematics()
+        self.mode = "stand"
+        self.requested = "stand"
+        self._last_request = "stand"
+        self.phase = 0.0
+        self.path_frame = np.zeros(3)
+        self.action_prev1 = np.zeros(ROBOT.num_joints)
+        self.action_prev2 = np.zeros(ROBOT.num_joints)
+        self.stand_command = StandCommand.default().to_array()
+        self.walk_command = WalkCommand.default().to_array()
+        self.switches: list[tuple[str, str, float]] = []  # (from, to, phase at the switch)
+
+    # -- setup ------------------------------------------------------------------------------
+    def reset(self, state: RobotState, held_target: np.ndarray) -> None:
+        """Start standing: path frame on the feet, history = the held target as actions."""
+        self.mode = self.requested = self._last_request = "stand"
+        self.phase = 0.0
+        self.path_frame = self.feet.frame(state.torso_pos, state.torso_quat, state.q)
+        self.hold(held_target)
+
+    def hold(self, target: np.ndarray) -> None:
+        """Set the action history to ``target`` (J,) rad, as if it had been held (the training
+        reset does the same), so a policy taking over from frozen setpoints starts continuous."""
+        held = target_to_action(np.asarray(target, dtype=float))
+        self.action_prev1 = held.copy()
+        self.action_prev2 = held.copy()
+
+    # -- inputs -----------------------------------------------------------------------------
+    def set_commands(self, stand: StandCommand | None = None, walk: WalkCommand | None = None) -> None:
+        """Latest commands; each is clamped to its policy's trained ranges when used."""
+        if stand is not None:
+            self.stand_command = stand.to_array()
+        if walk is not None:
+            self.walk_command = walk.to_array()
+
+    def request(self, mode: str, event: bool = False) -> None:
+        """Ask for ``stand``, ``walk`` or ``episodic:<name>``. Raises UnavailableMode when the
+        library has no policy for it (the request is then ignored). Requests are levels (sent
+        every tick); an episodic one starts its motion once, unless ``event`` (a cue) says
+        to start it again."""
+        if mode not in self.library:
+            raise UnavailableMode(self.library.missing(mode))
+        if mode.startswith("episodic:") and mode == self._last_request and not event:
+            return  # held: the motion has been started for this request already
+        self._last_request = mode
+        self.requested = mode
+
+    def force_stand(self) -> None:
+        """Switch to standing now, whatever the phase (motion stop, a failed policy)."""
+        self.requested = "stand"
+        if self.mode != "stand":
+            self._switch("stand")
+
+    # -- per tick ---------------------------------------------------------------------------
+    @property
+    def policy(self) -> Policy:
+        policy = self.library.get(self.mode)
+        if policy is None:
+            raise UnavailableMode(self.library.missing(self.mode))
+        return policy
+
+    def in_double_support(self) -> bool:
+        walk = self.library.get("walk")
+        return bool(walk is not None and walk.metadata.walk.in_double_support(self.phase))
+
+    def update(self) -> None:
+        """Apply the switching rules to the pending request (start of a tick)."""
+        want, mode = self.requested, self.mode
+        if mode.startswith("episodic:"):
+            if self.phase >= 1.0:
+                self._switch("stand")
+                self.requested = "stand"
+            return
+        if want == mode:
+            return
+        if want not in self.library:  # disabled since it was requested
+            self.requested = mode
+            return
+        if mode == "walk" and not self.in_double_support():
+            return  # wait for both feet to be down
+        self._switch(want)
+        if want.startswith("episodic:"):
+            self.requested = "stand"  # after the motion, stand unless asked otherwise
+
+    def _switch(self, mode: str) -> None:
+        log.info("policy %s -> %s at phase %.3f", self.mode, mode, self.phase)
+        self.switches.append((self.mode, mode, self.phase))
+        self.phase = self.walk_start_phase() if mode == "walk" else 0.0
+        self.mode = mode
+
+    def walk_start_phase(self) -> float:
+        """The phase a walk starts at: the step on the side of the turn (then of the lateral
+        command; left when neither)."""
+        walk = self.library.get("walk")
+        _, vy, yaw_rate = clamp_command(walk, self.walk_command)[_VEL]
+        timing = walk.metadata.walk
+        side = np.sign(yaw_rate) if abs(yaw_rate) > 1e-6 else np.sign(vy)
+        return timing.right_step_phase if side < 0 else timing.left_step_phase
+
+    def command(self) -> np.ndarray:
+        """The active policy's command, clamped to its trained ranges ((0,) for episodic)."""
+        policy = self.policy
+        if policy.kind == "perpetual":
+            return clamp_command(policy, self.stand_command)
+        if policy.kind == "periodic":
+            return clamp_command(policy, self.walk_command)
+        return np.zeros(0)
+
+    def observation(self, state: RobotState) -> np.ndarray:
+        """(D,) observation of the active policy, built by the training code's own function."""
+        policy = self.policy
+        return build_observation(
+            policy.layout, state.torso_pos[None], state.torso_quat[None], state.torso_linvel[None],
+            state.torso_angvel[None], state.q[None], state.qdot[None], self.action_prev1[None],
+            self.action_prev2[None], self.path_frame[None], np.array([self.phase]),
+            self.command()[None])[0]
+
+    def act(self, state: RobotState) -> np.ndarray:
+        """The active policy's action (J,); updates the action history. Raises
+        NonFiniteAction (history untouched) when the policy misbehaves."""
+        a = self.policy.act(self.observation(state))
+        self.action_prev2 = self.action_prev1
+        self.action_prev1 = a
+        return a
+
+    def advance(self, state: RobotState, dt: float = DT) -> None:
+        """Path frame and phase over one policy period, after the low-level steps."""
+        kind = self.policy.kind
+        torso_xy, torso_yaw = state.torso_pos[None, :2], yaw_of(state.torso_quat[None])
+        frame = self.path_frame[None]
+        if kind == "perpetual":
+            target = self.feet.frame(state.torso_pos, state.torso_quat, state.q)[None]
+            self.path_frame = pf.project(pf.converge(frame, target, dt), torso_xy, torso_yaw)[0]
+        elif kind == "periodic":
+            cmd = self.command()
+            timing = self.policy.metadata.walk
+            table = timing.phase_rate
+            rate = table.evaluate(cmd[[_WALK.index(a) for a in table.axes]][None])
+            self.phase = float(ph.advance_periodic(np.array([self.phase]), rate, dt)[0])
+            moved = pf.integrate(frame, cmd[_VEL[:2]][None], cmd[_VEL[2:]], dt)
+            self.path_frame = pf.project(moved, torso_xy, torso_yaw)[0]
+        else:
+            self.phase = float(ph.advance_episodic(np.array([self.phase]),
+                                                   self.policy.metadata.duration, dt)[0])
+
+    @property
+    def display_phase(self) -> float | None:
+        """Phase for telemetry: None when standing."""
+        return None if self.mode == "stand" else self.phase
