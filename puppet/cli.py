@@ -15,6 +15,7 @@ import sys
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
     "twin": ("puppet.onboard.twin_demo", "show the digital twin in the viewer or render it to a video"),
+    "onboard": ("puppet.onboard.main", "run the onboard process (policies, safety, telemetry) on the twin"),
     "operator": ("puppet.operator.app", "the operator's desktop app: puppeteer the robot live"),
     "check": ("puppet.show.check", "validate show files, animation clips and button maps"),
 }
