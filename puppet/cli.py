@@ -18,6 +18,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "onboard": ("puppet.onboard.main", "run the onboard process (policies, safety, telemetry) on the twin"),
     "operator": ("puppet.operator.app", "the operator's desktop app: puppeteer the robot live"),
     "check": ("puppet.show.check", "validate show files, animation clips and button maps"),
+    "play": ("puppet.show.player", "play a show on the twin, headless and faster than real time"),
 }
 
 
