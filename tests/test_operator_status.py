@@ -164,6 +164,8 @@ def test_robot_on_homes_then_resumes():
     late = box.step(_tick(engine, 2.0 + HOMING_TIMEOUT_S), now=2.0 + HOMING_TIMEOUT_S,
                     policy="startup", q=away).policy
     assert late.resume
+    blind = box.step(_tick(engine, 10.0), (ROBOT_ON,), now=10.0).policy  # no telemetry at all
+    assert blind.home and blind.resume
     box.step(_tick(engine, 20.0), (ROBOT_ON,), now=20.0, policy="startup", q=away)
     box.step(_tick(engine, 20.02), (ROBOT_OFF,), now=20.02, policy="startup", q=away)
     msg = box.step(_tick(engine, 20.04), now=20.04, policy="startup", q=ROBOT.nominal).policy

@@ -54,6 +54,7 @@ HEARTBEAT_PERIOD_S = 0.1
 PROBE_S = 1.5  # how long to wait for an onboard process to answer before starting one
 PRESSED_SHOW_S = 0.3  # how long a pressed screen button stays highlighted
 QUIT_KEY = "key_escape"
+DEFAULT_ROBOT = "puppet"  # the robot name `puppet onboard` uses by default
 
 
 @dataclass
@@ -66,7 +67,7 @@ class OperatorConfig:
     ``screenshot``: save the window there on exit.
     """
 
-    robot: str = ROBOT.name
+    robot: str = DEFAULT_ROBOT
     endpoint: str = ONBOARD_ENDPOINT
     with_twin: bool | None = None
     gamepad_map: str = "steamdeck"
@@ -330,7 +331,7 @@ class OperatorApp:
 
 # -- command line ------------------------------------------------------------------------------
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default=ROBOT.name, help="robot name (Zenoh namespace and pairing)")
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help="robot name (Zenoh namespace and pairing)")
     p.add_argument("--connect", default=ONBOARD_ENDPOINT, metavar="ENDPOINT",
                    help="the onboard process's Zenoh endpoint (default %(default)s)")
     twin = p.add_mutually_exclusive_group()

@@ -100,7 +100,7 @@ class ScreenRenderer:
         self.text(surf, label, (x + 24, 20), 34, color)
         since = "" if link.since_last_s is None else f"last {link.since_last_s:.2f} s ago"
         self.text(surf, f"{link.telemetry_hz:.0f} Hz  {since}", (x + 26, 50), 22, DIM)
-        self.text(surf, f"mode {model.mode}", (640, 14), 26)
+        self.text(surf, f"robot {model.policy}", (640, 14), 26)
         self.text(surf, f"requested {model.requested_mode}", (640, 44), 22, DIM)
         for name, rect in layout.buttons.items():
             col = BUTTON_COLORS[name]
@@ -129,9 +129,9 @@ class ScreenRenderer:
         lat = _fmt(link.latency_ms, ".1f", " ms")
         self.text(surf, f"latency {lat}   dropped {link.dropped}", (x, y), 22)
         y += 22
-        onboard = _fmt(link.onboard_hz, ".0f", " Hz")
+        onboard = _fmt(link.onboard_hz, ".0f", " msg/s")
         present = "present" if m.onboard_present else "absent"
-        self.text(surf, f"onboard hears us {onboard}, dropped {link.onboard_dropped}; {present}",
+        self.text(surf, f"onboard gets {onboard} from us, dropped {link.onboard_dropped}; {present}",
                   (x, y), 22, DIM)
         y += 28
         self.text(surf, "Faults", (x, y), 22, DIM)
@@ -169,6 +169,7 @@ class ScreenRenderer:
             self.text(surf, value, (x + w, y), 22, TEXT, "topright")
             y += 24
 
+        row("engine sees mode", m.mode)
         row("joystick layer", {"perp": "J_perp (stand)", "peri": "J_peri (walk)",
                                "off": "off"}.get(m.joystick, m.joystick))
         gain = m.walking_gain

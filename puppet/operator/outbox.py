@@ -23,6 +23,8 @@ holds in motion stop); in startup or motion stop it sends ``home`` (slow move
 to the default pose) and, once telemetry shows the joints there (or after
 ``HOMING_TIMEOUT_S``), ``resume``, so the stand policy takes over from the
 default pose. When a policy is already active it only requests standing.
+Without any telemetry (no policy, no q: a caller that does not pass them) it
+sends ``home`` and ``resume`` together.
 """
 
 from __future__ import annotations
@@ -97,6 +99,9 @@ class RobotOn:
         if policy == FALL_POLICY:
             return False, self.phase == "start"  # one resume edge: fall -> motion stop
         if self.phase == "start":
+            if policy is None and q is None:  # nothing known of the robot: ask for both at once
+                self.phase = "idle"
+                return True, True
             if policy is None or policy in FROZEN_POLICIES:
                 self.phase, self._home_t = "homing", now
                 return True, False
