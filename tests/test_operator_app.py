@@ -163,7 +163,8 @@ def test_keyboard_fallback_without_a_gamepad(running):
     _key(pygame.KEYDOWN, "f")  # lamp toggle: the show command's lamp fades in
     tick(app, 20)
     _key(pygame.KEYUP, "f")
-    assert wait_for(app, lambda: peer.of_type(ShowMsg) and peer.of_type(ShowMsg)[-1].show.lamp > 0.9)
+    assert wait_for(app, lambda: peer.of_type(ShowMsg)
+                    and peer.of_type(ShowMsg)[-1].show.lamp > 0.9)
 
 
 @pytest.mark.parametrize("running", [4], indirect=True)

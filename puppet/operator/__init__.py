@@ -1,4 +1,7 @@
-"""The operator's desktop app (``puppet operator``): see puppet/operator/app.py and docs/operator.md."""
+"""The operator's desktop app (``puppet operator``).
+
+See puppet/operator/app.py and docs/operator.md.
+"""
 
 import os as _os
 

@@ -42,7 +42,7 @@ from puppet.operator.outbox import Outbox, Sent
 from puppet.operator.status import StatusModel, TelemetryMonitor, build_status, link_status, \
     reported_mode
 from puppet.operator.twin_view import TwinView
-from puppet.robot import POLICY_RATE_HZ, ROBOT
+from puppet.robot import POLICY_RATE_HZ
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, open_session
 from puppet.transport.pairing import PairingError, load_secret, new_secret
 from puppet.transport.session import ONBOARD_ENDPOINT
@@ -331,7 +331,8 @@ class OperatorApp:
 
 # -- command line ------------------------------------------------------------------------------
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default=DEFAULT_ROBOT, help="robot name (Zenoh namespace and pairing)")
+    p.add_argument("--robot", default=DEFAULT_ROBOT,
+                   help="robot name (Zenoh namespace and pairing; default %(default)s)")
     p.add_argument("--connect", default=ONBOARD_ENDPOINT, metavar="ENDPOINT",
                    help="the onboard process's Zenoh endpoint (default %(default)s)")
     twin = p.add_mutually_exclusive_group()
@@ -341,7 +342,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                       help="never start one (default: start one when the endpoint is on this "
                            "machine and no onboard process answers)")
     p.add_argument("--map", default="steamdeck", help="gamepad button map (mappings/NAME.yaml)")
-    p.add_argument("--keyboard-map", default="keyboard", help="keyboard map, used without a gamepad")
+    p.add_argument("--keyboard-map", default="keyboard",
+                   help="keyboard map, used while no gamepad is attached")
     p.add_argument("--record", type=Path, metavar="FILE.yaml",
                    help="write the session as a show file that `puppet play` replays")
     p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", help="window WxH")

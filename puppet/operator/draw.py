@@ -131,8 +131,8 @@ class ScreenRenderer:
         y += 22
         onboard = _fmt(link.onboard_hz, ".0f", " msg/s")
         present = "present" if m.onboard_present else "absent"
-        self.text(surf, f"onboard gets {onboard} from us, dropped {link.onboard_dropped}; {present}",
-                  (x, y), 22, DIM)
+        self.text(surf, f"onboard gets {onboard} from us, dropped {link.onboard_dropped}; "
+                        f"{present}", (x, y), 22, DIM)
         y += 28
         self.text(surf, "Faults", (x, y), 22, DIM)
         faults = ", ".join(m.faults) if m.faults else "none"

@@ -136,7 +136,8 @@ class Outbox:
                 motion_stop = True
                 self.robot_on.cancel()
             else:
-                raise ValueError(f"unknown screen button {b!r}; valid: {', '.join(BUTTON_REQUESTS)}")
+                raise ValueError(f"unknown screen button {b!r}; "
+                                 f"valid: {', '.join(BUTTON_REQUESTS)}")
         home, resume = self.robot_on.step(out.t if now is None else now, policy, q)
         for r in out.requests:
             if r == REQUEST_MOTION_STOP:

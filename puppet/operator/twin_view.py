@@ -26,9 +26,9 @@ from puppet.robot import ROBOT, RobotDescription
 # Geom roles, for the renderer's colours.
 BODY, LIMB, EYE, LAMP = "body", "limb", "eye", "lamp"
 
-_BOX, _SPHERE, _CAPSULE, _CYLINDER = (int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_SPHERE),
-                                      int(mujoco.mjtGeom.mjGEOM_CAPSULE),
-                                      int(mujoco.mjtGeom.mjGEOM_CYLINDER))
+_G = mujoco.mjtGeom
+_BOX, _SPHERE, _CAPSULE, _CYLINDER = (int(_G.mjGEOM_BOX), int(_G.mjGEOM_SPHERE),
+                                      int(_G.mjGEOM_CAPSULE), int(_G.mjGEOM_CYLINDER))
 _BOX_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)],
                         dtype=float)  # (8, 3)
 
@@ -55,7 +55,8 @@ def _yaw_quat(yaw: float) -> np.ndarray:
 class TwinView:
     """Poses a private copy of the model from telemetry and lists its geom outlines."""
 
-    def __init__(self, model: mujoco.MjModel | None = None, robot: RobotDescription = ROBOT) -> None:
+    def __init__(self, model: mujoco.MjModel | None = None,
+                 robot: RobotDescription = ROBOT) -> None:
         self.model = model if model is not None else load_model()
         self.data = mujoco.MjData(self.model)
         self.robot = robot
