@@ -1,0 +1,169 @@
+"""The policy switcher on the twin (fixed base, so untrained test policies cannot fall):
+turn-side walk start, stop only at double support, episodic to its end then standing,
+continuous action history, path frame carried over, commands clamped."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from puppet.clock import SimClock
+from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.kinematics import FeetKinematics
+from puppet.model import load_model
+from puppet.onboard.loop import OnboardLoop
+from puppet.onboard.ports import LocalPort
+from puppet.onboard.switcher import clamp_command
+from puppet.onboard.twin import MujocoTwin
+from puppet.policy import PolicyLibrary
+from puppet.transport.messages import CueMsg, PolicyMsg
+from test_policy import make_policy
+
+_FEET = None
+
+
+def feet() -> FeetKinematics:
+    global _FEET
+    if _FEET is None:
+        _FEET = FeetKinematics()
+    return _FEET
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory):
+    d = tmp_path_factory.mktemp("switcher_policies")
+    make_policy(d, "perpetual", seed=1)
+    make_policy(d, "periodic", seed=2)
+    make_policy(d, "episodic", "wave", seed=3, duration=0.5)
+    return d
+
+
+def make_loop(policies, fixed_base: bool = True):
+    clock = SimClock()
+    port = LocalPort(clock)
+    twin = MujocoTwin(load_model(fixed_base=fixed_base), seed=0)
+    loop = OnboardLoop(twin, PolicyLibrary.load(policies), port, clock, feet=feet())
+    port.send(PolicyMsg(resume=True))
+    loop.tick()
+    return loop, port
+
+
+def drive(loop, port, ticks: int, **msg) -> None:
+    for _ in range(ticks):
+        port.send(PolicyMsg(**msg))
+        loop.tick()
+
+
+@pytest.mark.parametrize("walk, start", [
+    (WalkCommand(vx=0.2, yaw_rate=0.8), "left_step_phase"),
+    (WalkCommand(vx=0.2, yaw_rate=-0.8), "right_step_phase"),
+    (WalkCommand(vy=-0.2), "right_step_phase"),
+    (WalkCommand(vx=0.3), "left_step_phase"),
+])
+def test_walk_starts_on_the_side_of_the_turn(policies, walk, start):
+    loop, port = make_loop(policies)
+    timing = loop.library.get("walk").metadata.walk
+    drive(loop, port, 1, mode="walk", walk=walk)
+    assert loop.switcher.switches[-1][:2] == ("stand", "walk")
+    # The first walking observation saw the start phase; after one period it has advanced.
+    rate = timing.phase_rate.evaluate(walk.to_array()[[4, 5, 6]][None])[0]
+    assert loop.switcher.phase == pytest.approx(getattr(timing, start) + rate * 0.02)
+
+
+def test_stop_waits_for_double_support(policies):
+    loop, port = make_loop(policies)
+    timing = loop.library.get("walk").metadata.walk
+    walk = WalkCommand(vx=0.4)
+    waits = []
+    for delay in (3, 9, 15, 21):
+        drive(loop, port, delay, mode="walk", walk=walk)
+        assert loop.switcher.mode == "walk"
+        waited = 0
+        while loop.switcher.mode == "walk":
+            in_ds = timing.in_double_support(loop.switcher.phase)
+            drive(loop, port, 1, mode="stand", walk=walk)
+            assert loop.switcher.mode == ("stand" if in_ds else "walk")
+            waited += 1
+            assert waited < 30
+        waits.append(waited)
+        frm, to, phase = loop.switcher.switches[-1]
+        assert (frm, to) == ("walk", "stand")
+        assert timing.in_double_support(phase), phase
+        drive(loop, port, 2, mode="stand")
+    # Requests that came mid-swing waited for the window.
+    assert len(loop.switcher.switches) == 8 and max(waits) > 1
+
+
+def test_episodic_runs_to_its_end_then_stands(policies):
+    loop, port = make_loop(policies)
+    drive(loop, port, 1, mode="episodic", motion="wave")
+    assert loop.switcher.mode == "episodic:wave"
+    ticks = 1
+    while loop.switcher.mode == "episodic:wave":
+        # Requests during the motion are ignored; the request stays held (no replay after).
+        drive(loop, port, 1, mode="walk" if ticks < 10 and ticks % 2 else "episodic", motion="wave",
+              walk=WalkCommand(vx=0.3))
+        ticks += 1
+        assert ticks < 40
+    assert ticks == 26  # 0.5 s at 50 Hz, plus the tick that switched back
+    assert loop.switcher.mode == "stand"
+    drive(loop, port, 5, mode="episodic", motion="wave")
+    assert loop.switcher.mode == "stand", "a held episodic request must not replay the motion"
+    port.send(CueMsg(cue="episodic", name="wave"))
+    loop.tick()
+    assert loop.switcher.mode == "episodic:wave", "a cue starts the motion again"
+
+
+def test_actions_stay_continuous_across_switches(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    drive(loop, port, 5, mode="stand")
+    last_stand = sw.action_prev1.copy()
+    before = sw.action_prev2.copy()
+    port.send(PolicyMsg(mode="walk", walk=WalkCommand(vx=0.3)))
+    # Observation the walking policy sees on its first tick: the standing policy's actions.
+    sw.set_commands(walk=WalkCommand(vx=0.3))
+    sw.request("walk")
+    sw.update()
+    obs = sw.observation(loop.state)
+    layout = sw.policy.layout
+    np.testing.assert_allclose(obs[layout.slice("action_prev1")], last_stand, rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(obs[layout.slice("action_prev2")], before, rtol=1e-6, atol=1e-7)
+    assert sw.mode == "walk"
+
+
+def test_path_frame_carries_over_into_standing(policies):
+    loop, port = make_loop(policies)
+    drive(loop, port, 40, mode="walk", walk=WalkCommand(vx=0.5, yaw_rate=0.5))
+    walked = loop.switcher.path_frame.copy()
+    while loop.switcher.mode == "walk":
+        frame_before = loop.switcher.path_frame.copy()
+        drive(loop, port, 1, mode="stand")
+    # Standing starts converging from where walking left the frame, it is not reset.
+    assert np.linalg.norm(walked[:2]) > 0.05
+    step = np.linalg.norm(loop.switcher.path_frame[:2] - frame_before[:2])
+    assert step < 0.05
+
+
+def test_commands_are_clamped_to_the_trained_ranges(policies):
+    loop, port = make_loop(policies)
+    drive(loop, port, 2, mode="walk", walk=WalkCommand(vx=5.0, yaw_rate=-9.0, head_yaw=3.0))
+    cmd = loop.switcher.command()
+    names = WalkCommand.names()
+    assert cmd[names.index("vx")] == pytest.approx(0.7)
+    assert cmd[names.index("yaw_rate")] == pytest.approx(-1.8)
+    assert cmd[names.index("head_yaw")] == pytest.approx(1.2)
+    stand = loop.library.get("stand")
+    bad = StandCommand(torso_height=float("nan"), torso_pitch=2.0).to_array()
+    out = clamp_command(stand, bad)
+    assert out[StandCommand.names().index("torso_height")] == pytest.approx(0.34)
+    assert out[StandCommand.names().index("torso_pitch")] == pytest.approx(0.35)
+
+
+def test_missing_mode_is_reported_and_ignored(tmp_path):
+    make_policy(tmp_path, "perpetual")
+    loop, port = make_loop(tmp_path)
+    drive(loop, port, 3, mode="walk", walk=WalkCommand(vx=0.3))
+    assert loop.switcher.mode == "stand"
+    state = port.states()[-1]
+    assert "no_policy:walk" in state.faults and state.policy == "stand"
