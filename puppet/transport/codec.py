@@ -39,6 +39,8 @@ def _loads(text: str) -> Any:
         return json.loads(text, parse_constant=_no_constants)
     except ValueError as e:  # JSONDecodeError is a ValueError
         raise Rejected("not_json", str(e)) from None
+    except RecursionError:  # nesting deeper than the parser's recursion limit
+        raise Rejected("not_json", "nested too deeply") from None
 
 
 def decode(payload: bytes, secret: bytes) -> Message:
@@ -58,4 +60,8 @@ def decode(payload: bytes, secret: bytes) -> Message:
     if (not isinstance(tag, str) or not tag.isascii()
             or not hmac.compare_digest(tag, mac(secret, text))):
         raise Rejected("unauthenticated", "MAC missing or does not verify")
-    return from_dict(_loads(text))
+    obj = _loads(text)
+    try:
+        return from_dict(obj)
+    except RecursionError:  # a field nested deeper than the validators recurse
+        raise Rejected("bad_field", "nested too deeply") from None

@@ -57,9 +57,12 @@ def as_number(x: Any, name: str) -> float:
     """``x`` as a finite float; ``name`` is used in the rejection detail."""
     if isinstance(x, bool) or not isinstance(x, (int, float)):
         raise Rejected("bad_field", f"{name} must be a number, got {type(x).__name__}")
-    if not math.isfinite(x):
-        raise Rejected("non_finite", name)
-    return float(x)
+    try:
+        if math.isfinite(x):
+            return float(x)
+    except OverflowError:  # an integer too large for a 64-bit float
+        pass
+    raise Rejected("non_finite", name)
 
 
 def optional_number(d: dict, name: str) -> float | None:
@@ -128,6 +131,11 @@ def all_finite(value: Any, path: str = "") -> None:
     """Reject any non-finite number anywhere inside a JSON value."""
     if isinstance(value, float) and not math.isfinite(value):
         raise Rejected("non_finite", path or "value")
+    if isinstance(value, int) and not isinstance(value, bool):
+        try:
+            float(value)
+        except OverflowError:  # an integer too large for a 64-bit float
+            raise Rejected("non_finite", path or "value") from None
     if isinstance(value, dict):
         for k, v in value.items():
             all_finite(v, f"{path}.{k}" if path else str(k))

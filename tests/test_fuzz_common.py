@@ -1,0 +1,102 @@
+"""Shared pieces of the fuzz suite (tests/test_fuzz_*.py): settings, value strategies, and
+the structured mutations applied to valid documents. No tests live here.
+
+Every fuzz test runs a modest number of examples (``FUZZ``) without a deadline, so the
+whole suite stays well under a minute on the shared 2-core machine.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from typing import Any
+
+from hypothesis import HealthCheck, settings
+from hypothesis import strategies as st
+
+FUZZ = settings(max_examples=200, deadline=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FUZZ_FEW = settings(FUZZ, max_examples=60)  # examples that cost a file write or a Zenoh round trip
+
+HUGE_INT = 10 ** 400  # an integer no 64-bit float can hold
+DEEP = 100_000  # nesting depth past every recursion limit
+
+# Text that survives UTF-8 (no lone surrogates).
+text = st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)
+names = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12)
+
+scalars = (st.none() | st.booleans() | st.integers() | st.integers(-2 ** 70, 2 ** 70)
+           | st.floats(allow_nan=False, allow_infinity=False) | st.floats() | text)
+finite_scalars = (st.none() | st.booleans() | st.integers(-2 ** 53, 2 ** 53)
+                  | st.floats(allow_nan=False, allow_infinity=False) | text)
+
+
+def nested(leaves: st.SearchStrategy, keys: st.SearchStrategy = text) -> st.SearchStrategy:
+    """Lists and string-keyed mappings of ``leaves``, a few levels deep."""
+    return st.recursive(leaves, lambda c: st.lists(c, max_size=4)
+                        | st.dictionaries(keys, c, max_size=4), max_leaves=12)
+
+
+json_values = nested(scalars)  # includes NaN, infinities and huge integers
+finite_json = nested(finite_scalars)
+# What YAML can carry (safe_load): also integer keys and finite or non-finite floats.
+yaml_values = nested(scalars, text | st.integers(-5, 5))
+
+
+def paths(doc: Any, prefix: tuple = ()) -> list[tuple]:
+    """Every path (tuple of keys and indices) into a nested dict/list document, root included."""
+    out = [prefix]
+    if isinstance(doc, dict):
+        for k, v in doc.items():
+            out += paths(v, prefix + (k,))
+    elif isinstance(doc, list):
+        for i, v in enumerate(doc):
+            out += paths(v, prefix + (i,))
+    return out
+
+
+def mutate(doc: Any, path: tuple, action: str, value: Any) -> Any:
+    """A copy of ``doc`` with the node at ``path`` replaced by ``value`` (``replace``), removed
+    (``delete``), or, for a mapping or list, given an extra entry ``value`` (``add``)."""
+    holder = [copy.deepcopy(doc)]  # the root gets a parent, so every path has one
+    path = (0, *path)
+    parent = holder
+    for p in path[:-1]:
+        parent = parent[p]
+    last = path[-1]
+    node = parent[last]
+    if action == "replace" or (action == "add" and not isinstance(node, (dict, list))):
+        parent[last] = value
+    elif action == "delete":
+        if parent is holder:
+            return doc
+        del parent[last]
+    elif isinstance(node, dict):
+        node[f"fuzz_{len(node)}"] = value
+    else:
+        node.append(value)
+    return holder[0]
+
+
+@st.composite
+def mutations(draw: st.DrawFn, doc: Any, values: st.SearchStrategy = yaml_values,
+              max_edits: int = 3) -> Any:
+    """``doc`` after one to ``max_edits`` random structural edits (replace, delete, add)."""
+    for _ in range(draw(st.integers(1, max_edits))):
+        where = draw(st.sampled_from(paths(doc)))
+        action = draw(st.sampled_from(("replace", "replace", "delete", "add")))
+        doc = mutate(doc, where, action, draw(values))
+    return doc
+
+
+def is_finite_number(x: Any) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def deep_list(depth: int = DEEP) -> str:
+    """JSON / YAML flow text of ``depth`` nested lists."""
+    return "[" * depth + "]" * depth
+
+
+assert sys.getrecursionlimit() < DEEP
