@@ -62,7 +62,8 @@ def test_feet_limits_and_balance(motions, standing, name):
     state, t = _play(m)
     # Leg joints inside their ranges without clipping; the neck within its ranges.
     legs = ROBOT.indices("leg")
-    assert np.all(state.q[:, legs] > ROBOT.lower[legs]) and np.all(state.q[:, legs] < ROBOT.upper[legs])
+    assert np.all(state.q[:, legs] > ROBOT.lower[legs])
+    assert np.all(state.q[:, legs] < ROBOT.upper[legs])
     assert np.all(state.q >= ROBOT.lower) and np.all(state.q <= ROBOT.upper)
     got = measure(standing.kin.model, state)
     for side in (0, 1):

@@ -48,7 +48,8 @@ def test_model_geometry_read_by_the_kinematics(kin):
     # The brief's numbers, read back from the MJCF.
     for side, sign in ((0, 1), (1, -1)):
         np.testing.assert_allclose(kin.legs[side].hip, [0, sign * 0.08, -0.06])
-        assert kin.legs[side].thigh == pytest.approx(0.15) and kin.legs[side].shin == pytest.approx(0.15)
+        assert kin.legs[side].thigh == pytest.approx(0.15)
+        assert kin.legs[side].shin == pytest.approx(0.15)
     assert kin.sole.x_range == pytest.approx((-0.06, 0.08))
     assert kin.neck_length == pytest.approx(0.10)
     assert kin.total_mass == pytest.approx(15.4)

@@ -127,7 +127,8 @@ def test_path_frame_moves_the_whole_pose_rigidly(standing):
 def test_commands_outside_the_ranges_are_clamped(standing):
     wild = np.array([[1.0, 2.0, -3.0, 4.0, 0.9, 1.0, -1.0, 2.0]])
     a = standing.evaluate(np.zeros((1, 3)), wild)
-    b = standing.evaluate(np.zeros((1, 3)), np.clip(wild, StandCommand.lower(), StandCommand.upper()))
+    clamped = np.clip(wild, StandCommand.lower(), StandCommand.upper())
+    b = standing.evaluate(np.zeros((1, 3)), clamped)
     np.testing.assert_allclose(a.q, b.q)
     with pytest.raises(ValueError, match="rows"):
         standing.evaluate(np.zeros((2, 3)), wild)

@@ -71,7 +71,8 @@ def test_generator_feet_planted_limits_and_clearance(walk, v):
     assert got.sole_low[~stance].max() > 0.025  # the swing foot lifts clear
     assert stance.any(axis=1).all()  # never a flight phase while walking
     legs = ROBOT.indices("leg")
-    assert np.all(state.q[:, legs] > ROBOT.lower[legs]) and np.all(state.q[:, legs] < ROBOT.upper[legs])
+    assert np.all(state.q[:, legs] > ROBOT.lower[legs])
+    assert np.all(state.q[:, legs] < ROBOT.upper[legs])
 
 
 @pytest.mark.parametrize("v", CORNERS)

@@ -29,8 +29,9 @@ class Measured:
 
 
 def _soles(model: mujoco.MjModel, foot: int) -> list[int]:
+    capsule = mujoco.mjtGeom.mjGEOM_CAPSULE
     return [g for g in range(model.ngeom) if model.geom_bodyid[g] == foot
-            and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CAPSULE and model.geom_conaffinity[g] & 1]
+            and model.geom_type[g] == capsule and model.geom_conaffinity[g] & 1]
 
 
 def measure(model: mujoco.MjModel, states: RefState) -> Measured:

@@ -35,7 +35,7 @@ from sim.reference.spatial import (angular_velocity, euler_zyx, matrix_to_quat, 
 from sim.reference.splines import GRAVITY, Curve
 from sim.reference.standing import StandingReference
 from sim.reference.state import RefState
-from sim.reference.tables import Axis, GridTable, build_table
+from sim.reference.tables import Axis, build_table
 
 MOTIONS_DIR = Path(__file__).resolve().parents[1] / "motions"
 MOTION_IDS = ("happy_dance", "excited", "jump", "tantrum", "wave", "spin", "stomp", "bow")

@@ -98,7 +98,8 @@ class GaitSamples:
                     raise GaitFileError(f"{where}: field {name!r} is missing")
                 value = sample[name]
                 if not isinstance(value, (int, float)) or not np.isfinite(value):
-                    raise GaitFileError(f"{where}: field {name!r}: expected a number, got {value!r}")
+                    raise GaitFileError(f"{where}: field {name!r}: expected a number, "
+                                        f"got {value!r}")
                 lo, hi = _LIMITS.get(name, (-np.inf, np.inf))
                 if not lo <= value <= hi:
                     raise GaitFileError(f"{where}: field {name!r}: {value} outside [{lo}, {hi}]")
@@ -131,7 +132,7 @@ class GaitSamples:
         return mag, backward
 
     def params(self, v: np.ndarray) -> GaitParams:
-        """Blended gait parameters for velocity commands v (N, 3) (vx m/s, vy m/s, yaw_rate rad/s)."""
+        """Blended gait parameters for velocity commands v (N, 3) = (vx, vy m/s, yaw_rate rad/s)."""
         v = np.atleast_2d(np.asarray(v, dtype=float))
         mag, backward = self.equivalent_speed(v)
         fwd = self._interp(mag)

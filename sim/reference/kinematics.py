@@ -23,7 +23,6 @@ import numpy as np
 
 from puppet.model import load_model
 from puppet.robot import ROBOT, RobotDescription
-from sim.reference.spatial import rot_axis
 
 
 class KinematicsError(ValueError):
@@ -83,7 +82,7 @@ class Kinematics:
             raise KinematicsError(f"body {robot.torso_body!r} must carry the free joint")
         joint_index = {name: i for i, name in enumerate(robot.joint_names)}
         # Body tree below the torso: (body, parent, offset, constant rotation, joint column, axis).
-        self._bodies: list[tuple[int, int, np.ndarray, np.ndarray | None, int, int, np.ndarray]] = []
+        self._bodies: list[tuple] = []
         for b in range(m.nbody):
             if b == 0 or b == torso:
                 continue
@@ -169,7 +168,8 @@ class Kinematics:
         base = m.body(m.joint("neck_forward").bodyid[0])
         top = m.body(m.joint("neck_pitch").bodyid[0])
         if base.parentid[0] != self.torso or not np.allclose(top.pos[:2], 0):
-            raise KinematicsError("neck: expected a straight link from the torso to the head joints")
+            raise KinematicsError("neck: expected a straight link from the torso to the head "
+                                  "joints")
         for n in ("neck_yaw", "neck_roll"):
             if np.any(m.body(m.joint(n).bodyid[0]).pos != 0):
                 raise KinematicsError(f"neck: joint {n!r} must sit at the head joint centre")

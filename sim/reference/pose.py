@@ -39,7 +39,7 @@ class PoseTargets:
 class PoseSolver:
     """Joint angles for ``PoseTargets``; clipped to the ROBOT joint ranges."""
 
-    def __init__(self, kin: Kinematics | None = None, ground_iterations: int = 2,
+    def __init__(self, kin: Kinematics | None = None, ground_iterations: int = 1,
                  reach_softness: float = 0.0):
         self.kin = kin if kin is not None else Kinematics()
         self.ground_iterations = ground_iterations
@@ -100,7 +100,8 @@ class PoseSolver:
 
     def _sensitivity(self, t: PoseTargets, step: float = 0.01) -> float:
         """d(CoM x) / d(torso x) at the first pose of the batch (about the upper-body share)."""
-        probe = PoseTargets(*(np.array(getattr(t, f)[:1]) for f in PoseTargets.__dataclass_fields__))
+        first = (np.array(getattr(t, f)[:1]) for f in PoseTargets.__dataclass_fields__)
+        probe = PoseTargets(*first)
         c0 = self.com(probe, self.solve(probe))[0, 0]
         probe.torso_pos[:, 0] += step
         c1 = self.com(probe, self.solve(probe))[0, 0]

@@ -49,8 +49,11 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     k = np.argmax(cand, axis=-1)
     r = 0.5 * np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], -1)[..., 0], 1e-300))
     f = 0.25 / r
-    d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
-    s21, s02, s10 = R[..., 2, 1] + R[..., 1, 2], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 0] + R[..., 0, 1]
+    a21, a12 = R[..., 2, 1], R[..., 1, 2]
+    a02, a20 = R[..., 0, 2], R[..., 2, 0]
+    a10, a01 = R[..., 1, 0], R[..., 0, 1]
+    d21, d02, d10 = a21 - a12, a02 - a20, a10 - a01
+    s21, s02, s10 = a21 + a12, a02 + a20, a10 + a01
     q = np.stack([
         np.select([k == 0, k == 1, k == 2], [r, d21 * f, d02 * f], d10 * f),
         np.select([k == 0, k == 1, k == 2], [d21 * f, r, s10 * f], s02 * f),

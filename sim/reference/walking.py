@@ -43,8 +43,8 @@ __all__ = ["WalkingGenerator", "WalkingReference", "LEFT_STEP_PHASE", "RIGHT_STE
 _CMD = {name: i for i, name in enumerate(WalkCommand.names())}
 _VEL = [_CMD["vx"], _CMD["vy"], _CMD["yaw_rate"]]
 _HEAD = [_CMD["head_height"], _CMD["head_roll"], _CMD["head_pitch"], _CMD["head_yaw"]]
-GENERATOR_VERSION = "3"
-HEAD_REACH_SOFTNESS = 0.01  # m, soft limit of the head height at the neck's reach (bobbing)  # bump when the generator changes, to invalidate cached tables
+GENERATOR_VERSION = "4"  # bump when the generator changes, to invalidate cached tables
+HEAD_REACH_SOFTNESS = 0.01  # m, soft limit of the head height at the neck's reach (bobbing)
 
 
 class WalkingGenerator:
