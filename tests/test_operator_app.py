@@ -207,3 +207,23 @@ def test_screenshot_of_the_status_panel(running, tmp_path):
     colours = {tuple(img.get_at((x, y)))[:3] for x in range(panel.x, panel.right, 3)
                for y in range(panel.y, panel.y + 120, 2)}
     assert len(colours) > 20  # text and bars, not an empty panel
+
+
+@pytest.mark.slow
+def test_default_on_one_machine_starts_the_twin_and_stops_it_on_exit():
+    """Nothing answers on a loopback endpoint: the app starts `puppet onboard` as a child,
+    gets its telemetry, and stops it on close."""
+    cfg = OperatorConfig(robot=ROBOT_NAME, endpoint="tcp/127.0.0.1:17620", with_twin=None,
+                         probe_s=0.5, size=(1280, 800))
+    app = OperatorApp(cfg, clock=SimClock(), secret=SECRET)
+    try:
+        assert not app.probe_onboard()
+        child = app.child
+        assert child is not None and child.alive()
+        wait_for(app, lambda: app.monitor.received > 10, timeout=60.0)
+        assert app.status.link.state in ("good", "poor")
+        assert app.status.policy in ("startup", "fall", "motion_stop", "stand")
+        assert len(app.state.motor_temp) == J and app.state.battery_v > 30.0
+    finally:
+        app.close()
+    assert not child.alive() and child.returncode is not None

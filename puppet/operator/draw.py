@@ -84,7 +84,7 @@ class ScreenRenderer:
         self._animation(surf, layout.animation, model)
         if shapes is not None:
             self.trail.append((float(path_frame[0]), float(path_frame[1])))
-        self._side_view(surf, layout.side_view, shapes, path_frame)
+        self._side_view(surf, layout.side_view, shapes, path_frame, "fall" in model.faults)
         self._top_view(surf, layout.top_view, shapes, path_frame)
 
     def _top(self, surf, layout: Layout, model: StatusModel, robot: str, pressed) -> None:
@@ -226,7 +226,7 @@ class ScreenRenderer:
             if s.role in (EYE, LAMP):
                 pygame.draw.circle(surf, (30, 30, 34), px[0], r, 1)
 
-    def _side_view(self, surf, rect: pygame.Rect, shapes, path_frame) -> None:
+    def _side_view(self, surf, rect: pygame.Rect, shapes, path_frame, fallen: bool) -> None:
         top = self.panel(surf, rect, "TWIN  side")
         area = pygame.Rect(rect.x + 8, top, rect.w - 16, rect.bottom - top - 8)
         scale = area.h / 0.9  # px per metre: 0.9 m of height fills the view
@@ -247,6 +247,8 @@ class ScreenRenderer:
         for s in order:
             self._shape(surf, s, project(s.points, "side", path_frame), to_px, scale)
         self.text(surf, "forward ->", (area.right - 8, area.bottom - 4), 18, DIM, "bottomright")
+        if fallen:  # telemetry has no torso tilt: the figure stands level, so say it in words
+            self.text(surf, "FALLEN", (area.x + 8, area.y + 4), 34, BAD)
 
     def _top_view(self, surf, rect: pygame.Rect, shapes, path_frame) -> None:
         top = self.panel(surf, rect, "TWIN  top (world, 0.5 m grid)")
