@@ -146,11 +146,13 @@ class IgnoredActions:
 def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
          audio: Path | None = None, telemetry: Path | None = None, fps: float = 25.0,
          size: tuple[int, int] = (640, 480),
-         progress: Callable[[str], None] | None = None) -> dict:
+         progress: Callable[[str], None] | None = None,
+         on_tick: Callable[[OperatorTick, StateMsg | None], None] | None = None) -> dict:
     """Play ``show`` in-process on the twin; returns the report (see the module docstring).
 
     ``policies``: a ``PolicyLibrary`` (default: policies/). ``progress`` receives one line
-    per cue note and every few simulated seconds.
+    per cue note and every few simulated seconds; ``on_tick`` gets each tick's operator
+    side and the telemetry that followed it (for recorders and tests).
     """
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardLoop
@@ -198,6 +200,8 @@ def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
             loop.tick()
             state = loop.last_state_msg
             builder.observe(t, state, op.driver.output.requests)
+            if on_tick is not None:
+                on_tick(op, state)
             if log_file is not None:
                 log_file.write(json.dumps(telemetry_record(op, state)) + "\n")
             if writer is not None and k % every == 0:

@@ -101,7 +101,9 @@ class ShowTimeline(InputSource):
             i = bisect.bisect_right(starts, s) - 1
             if i >= 0:
                 cv = curves[i]
-                out[axis] = float(cv.track.evaluate(max(0.0, t - cv.start))[0])
+                # Step keys written on the tick grid must switch on their tick: sample with EPS.
+                tau = (s if cv.track.interp == "step" else t) - cv.start
+                out[axis] = float(cv.track.evaluate(max(0.0, tau))[0])
         return {a: out[a] for a in AXES if a in out and out[a] != 0.0}
 
     def frame(self, t: float) -> InputFrame:
