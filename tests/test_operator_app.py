@@ -227,3 +227,46 @@ def test_default_on_one_machine_starts_the_twin_and_stops_it_on_exit():
     finally:
         app.close()
     assert not child.alive() and child.returncode is not None
+
+
+def test_record_then_replay_gives_the_same_commands(tmp_path):
+    """`--record`: the app writes the session as a show; replaying the show through the same
+    engine and outbox (with the modes the onboard side reported) gives the app's commands."""
+    from puppet.animation.engine import AnimationEngine
+    from puppet.animation.library import ClipLibrary
+    from puppet.operator.outbox import Outbox
+    from puppet.show.format import load_show
+    from puppet.show.timeline import ShowTimeline
+
+    peer = Peer(17607)
+    path = tmp_path / "session.yaml"
+    cfg = OperatorConfig(robot=ROBOT_NAME, endpoint=peer.endpoint, with_twin=False, record=path)
+    app = OperatorApp(cfg, clock=SimClock(), secret=SECRET)
+    keys = {20: ("down", "w"), 30: ("down", "c"), 32: ("up", "c"), 60: ("up", "w"),
+            70: ("down", "f"), 71: ("up", "f"), 90: ("down", "z"), 93: ("up", "z"),
+            100: ("down", "y"), 140: ("up", "y"), 150: ("down", "r"), 152: ("up", "r"),
+            160: ("down", "a"), 200: ("up", "a")}
+    log = []
+    try:
+        for k in range(230):
+            if k in keys:
+                kind, name = keys[k]
+                _key(pygame.KEYDOWN if kind == "down" else pygame.KEYUP, name)
+            if k >= 10:
+                peer.state(policy="stand" if k < 170 else "walk")
+            app.step(k * DT)
+            log.append((k * DT, app.last_reported, app.last_sent))
+            time.sleep(0.003)
+    finally:
+        app.close()
+        peer.close()
+    assert {rep for _, rep, _ in log} >= {"startup", "stand", "walk"}
+    sent = [s for _, _, s in log]
+    assert any(s.policy.mode == "walk" for s in sent) and any(s.show.show.lamp > 0.5 for s in sent)
+    show = load_show(path)
+    timeline = ShowTimeline(show)
+    engine = AnimationEngine(show.mapping, ClipLibrary.load())
+    outbox = Outbox()
+    for t, rep, s in log:
+        replay = outbox.step(engine.tick(timeline.poll(t), t, rep), now=t)
+        assert replay == s, f"tick at {t:.2f} s differs"

@@ -118,6 +118,8 @@ class OperatorApp:
         self.view = TwinView(self.model)
         self._engines: dict[str, AnimationEngine] = {}
         self.device = ""
+        self._record_device = ""
+        self._lock_warned = False
         self.outbox = Outbox()
         self.monitor = TelemetryMonitor()
         self.inbox = Inbox()
@@ -133,8 +135,9 @@ class OperatorApp:
         self._last_heartbeat = float("-inf")
         self._start = self.clock.now()
         self.running = True
-        self.recorder = self._recorder(cfg.record)
+        self.last_reported = "startup"  # the mode the engine was last told
         self._secret_bytes = secret
+        self.recorder = self._recorder(cfg.record)
         if cfg.with_twin:
             self.start_twin()
 
@@ -154,12 +157,18 @@ class OperatorApp:
             return new_secret().encode()
 
     def _recorder(self, path: Path | None):
+        """The session recorder (puppet/show/recorder.py) for ``--record``, or None.
+
+        A show file has one button map, so a recorded session stays on the device it
+        started with (a gamepad plugged in later is ignored until the app restarts)."""
         if path is None:
             return None
-        from puppet.show.recorder import Recorder  # the show colleague's session recorder
+        from puppet.show.recorder import Recorder
 
-        self.notes.append(f"recording to {path}")
-        return Recorder(path)
+        device = self._record_device = "gamepad" if self.gamepad.connected else "keyboard"
+        self.notes.append(f"recording to {path} ({device})")
+        return Recorder(self.engine(device).mapping, name=Path(path).stem,
+                        description=f"recorded with puppet operator ({device})")
 
     def engine(self, device: str) -> AnimationEngine:
         """The engine for ``device`` ("gamepad" or "keyboard"), built on first use."""
@@ -205,6 +214,12 @@ class OperatorApp:
         if QUIT_KEY in keys.buttons:
             self.running = False
         device = "gamepad" if pad.connected else "keyboard"
+        if self.recorder is not None:
+            if device != self._record_device and not self._lock_warned:
+                log.warning("recording with the %s: the %s is ignored until the app restarts",
+                            self._record_device, device)
+                self._lock_warned = True
+            device = self._record_device
         if device != self.device:
             label = f"gamepad {self.gamepad.name}" if device == "gamepad" else "keyboard"
             log.info("input: %s (map %s)", label,
@@ -237,9 +252,9 @@ class OperatorApp:
                 self.monitor.observe(now)
                 self.state = msg
 
-    def step(self) -> bool:
-        """One tick at ``clock.now()``; returns False once the app should stop."""
-        now = self.clock.now()
+    def step(self, t: float | None = None) -> bool:
+        """One tick at ``t`` (default ``clock.now()``); returns False once the app should stop."""
+        now = self.clock.now() if t is None else t
         frame = self._input(now)
         self._events(now)
         self._take_telemetry(now)
@@ -248,7 +263,8 @@ class OperatorApp:
                            dropped=snap.dropped, state=self.state)
         live = self.state if link.state in ("good", "poor") else None
         engine = self.engine(self.device)
-        out = engine.tick(frame, now, reported_mode(live.policy if live else None))
+        self.last_reported = reported_mode(live.policy if live else None)
+        out = engine.tick(frame, now, self.last_reported)
         buttons, self._buttons = tuple(self._buttons), []
         sent = self.outbox.step(out, buttons, now=now, policy=live.policy if live else None,
                                 q=live.q if live else None)
@@ -258,7 +274,7 @@ class OperatorApp:
             self.link.heartbeat()
             self._last_heartbeat = now
         if self.recorder is not None:
-            self.recorder.tick(now, frame, out)
+            self.recorder.record(frame, now)
         self.last_output, self.last_sent = out, sent
         self._draw(now, link, out)
         if self.child is not None and not self.child.alive() and self.running:
@@ -293,18 +309,21 @@ class OperatorApp:
         """Tick at 50 Hz until the window closes, Escape, ``exit_after_s`` or Ctrl-C."""
         if self.cfg.with_twin is not True:
             self.probe_onboard()
-        next_t = self.clock.now()
+        # Ticks are stamped with their scheduled times, on the 50 Hz grid from the start, so
+        # a recorded session replays tick for tick; a late tick skips whole periods.
+        start = self.clock.now()
+        k = 0
         overruns = 0
         try:
-            while self.step():
-                next_t += DT
+            while self.step(start + k * DT):
+                k += 1
                 now = self.clock.now()
-                if now > next_t + 5 * DT:  # fell behind (window dragged, slow machine): resync
+                if now > start + (k + 5) * DT:  # fell behind (window dragged, slow machine)
                     overruns += 1
-                    log.debug("tick overrun by %.0f ms (%d so far)", 1e3 * (now - next_t),
-                              overruns)
-                    next_t = now
-                self.clock.sleep_until(next_t)
+                    log.debug("tick overrun by %.0f ms (%d so far)",
+                              1e3 * (now - start - k * DT), overruns)
+                    k = int((now - start) / DT) + 1
+                self.clock.sleep_until(start + k * DT)
         except KeyboardInterrupt:
             log.info("interrupted")
 
@@ -320,7 +339,7 @@ class OperatorApp:
         if self.cfg.screenshot is not None:
             self.save_screenshot(self.cfg.screenshot)
         if self.recorder is not None:
-            self.recorder.close()
+            log.info("recorded the session to %s", self.recorder.save(self.cfg.record))
         self.link.close(session=True)
         self.gamepad.close()
         if self.child is not None:
