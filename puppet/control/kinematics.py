@@ -13,7 +13,6 @@ import mujoco
 import numpy as np
 
 from puppet.control.path_frame import feet_frame
-from puppet.control.rotations import yaw_of
 from puppet.model import ModelIndex, load_model
 from puppet.robot import ROBOT, RobotDescription
 
@@ -31,7 +30,7 @@ class FeetKinematics:
 
     def feet(self, torso_pos: np.ndarray, torso_quat: np.ndarray, q: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
-        """Feet xy (2, 2) world m and yaw (2,) rad, left then right.
+        """Feet xy (2, 2) world m and yaw (2,) rad, left then right (inertial frames).
 
         torso_pos (3,) world m, torso_quat (4,) wxyz, q (J,) rad in ROBOT.joint_names order.
         """
@@ -41,7 +40,10 @@ class FeetKinematics:
         d.qpos[self.index.qpos] = q
         mujoco.mj_kinematics(self.model, d)
         feet = self.index.feet
-        return d.xpos[feet, :2].copy(), yaw_of(d.xquat[feet])
+        # The training sensors (framepos/framequat of objtype "body") report the body's
+        # inertial frame: xipos and ximat, not the body frame.
+        mat = d.ximat[feet]
+        return d.xipos[feet, :2].copy(), np.arctan2(mat[:, 3], mat[:, 0])
 
     def frame(self, torso_pos: np.ndarray, torso_quat: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The feet frame (3,) = (x, y, yaw) that the standing path frame converges to."""
