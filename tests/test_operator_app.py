@@ -5,6 +5,7 @@ app's signed messages and publishes telemetry. The app ticks on a SimClock so
 the tests are quick; Zenoh delivery is real, so each check waits for arrival.
 """
 
+import os
 import time
 
 import pygame
@@ -174,6 +175,10 @@ def test_virtual_gamepad_press_reaches_the_engine_and_goes_out(running):
     try:
         wait_for(app, lambda: app.device == "gamepad")
         assert app.status.input_source.startswith("gamepad")
+        # The window loses focus: gamepad input keeps working (SDL background-events hint).
+        assert os.environ["SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS"] == "1"
+        pygame.event.post(pygame.event.Event(pygame.WINDOWFOCUSLOST))
+        tick(app)
         pad.press("paddle3")  # R5 on the Steam Deck map: an expressive sound
         tick(app, 2)
         pad.release("paddle3")
