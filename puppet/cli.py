@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "operator": ("puppet.operator.app", "the operator's desktop app: puppeteer the robot live"),
     "check": ("puppet.show.check", "validate show files, animation clips and button maps"),
     "play": ("puppet.show.player", "play a show on the twin, headless and faster than real time"),
+    "remote": ("puppet.show.remote", "send operator inputs and cues to a running robot over Zenoh"),
 }
 
 

@@ -39,7 +39,7 @@ class _Curve:
     track: Track
 
 
-def _touch(name: str) -> Touch:
+def quadrant_touch(name: str) -> Touch:
     """A finger in the middle of trackpad quadrant ``pad<p>_<quadrant>``."""
     pad, quadrant = name[3], name[5:]
     q = QUADRANTS.index(quadrant)
@@ -111,7 +111,7 @@ class ShowTimeline(InputSource):
         held = self.held(t)
         buttons = frozenset(n for n in held if n in BUTTONS or n.startswith(KEY_PREFIX))
         paddles = frozenset(n for n in held if n in PADDLES)
-        touches = tuple(_touch(n) for n in sorted(held) if n.startswith("pad") and n not in PADDLES)
+        touches = tuple(quadrant_touch(n) for n in sorted(held) if n.startswith("pad") and n not in PADDLES)
         return InputFrame(t=t, axes=self.axes(t), buttons=buttons, paddles=paddles,
                           touches=touches, source=self.source)
 
