@@ -8,8 +8,6 @@ whole suite stays well under a minute on the shared 2-core machine.
 from __future__ import annotations
 
 import copy
-import math
-import sys
 from typing import Any
 
 from hypothesis import HealthCheck, settings
@@ -22,7 +20,7 @@ FUZZ_FEW = settings(FUZZ, max_examples=60)  # examples that cost a file write or
 HUGE_INT = 10 ** 400  # an integer no 64-bit float can hold
 DEEP = 100_000  # nesting depth past every recursion limit
 
-# Text that survives UTF-8 (no lone surrogates).
+# Text that survives UTF-8 (no lone surrogates); ``names`` are never empty.
 text = st.text(st.characters(blacklist_categories=("Cs",)), max_size=12)
 names = st.text(st.characters(blacklist_categories=("Cs",)), min_size=1, max_size=12)
 
@@ -41,7 +39,7 @@ def nested(leaves: st.SearchStrategy, keys: st.SearchStrategy = text) -> st.Sear
 json_values = nested(scalars)  # includes NaN, infinities and huge integers
 finite_json = nested(finite_scalars)
 # What YAML can carry (safe_load): also integer keys and finite or non-finite floats.
-yaml_values = nested(scalars, text | st.integers(-5, 5))
+yaml_values = nested(scalars, names | st.integers(-5, 5))
 
 
 def paths(doc: Any, prefix: tuple = ()) -> list[tuple]:
@@ -90,13 +88,51 @@ def mutations(draw: st.DrawFn, doc: Any, values: st.SearchStrategy = yaml_values
     return doc
 
 
-def is_finite_number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
 def deep_list(depth: int = DEEP) -> str:
     """JSON / YAML flow text of ``depth`` nested lists."""
     return "[" * depth + "]" * depth
 
 
-assert sys.getrecursionlimit() < DEEP
+# -- file documents ----------------------------------------------------------------------------
+@st.composite
+def text_edits(draw: st.DrawFn, text: str, max_edits: int = 4) -> str:
+    """``text`` with a few characters deleted, inserted or replaced at random places."""
+    chars = st.sampled_from(list(":-[]{},#&*!|>'\"%@` \n\t0123456789.e+") + ["\x00", "\ufeff"]) \
+        | st.characters(blacklist_categories=("Cs",))
+    for _ in range(draw(st.integers(1, max_edits))):
+        i = draw(st.integers(0, len(text)))
+        j = min(len(text), i + draw(st.integers(0, 8)))
+        text = text[:i] + draw(st.text(chars, max_size=6)) + text[j:]
+    return text
+
+
+def dump(doc: Any) -> str:
+    """YAML text for a document (integer keys and non-finite floats included)."""
+    import yaml
+
+    return yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
+
+
+def assert_names_file_field_reason(error: Exception, path: Any) -> None:
+    """A loader's error reads ``<file>: <field>: <reason>`` (line numbers allowed after the file)."""
+    message = str(error)
+    assert message.startswith(str(path)), message
+    rest = message[len(str(path)):]
+    if rest.startswith(":") and rest[1:].split(":", 1)[0].isdigit():  # file:line:
+        rest = ":" + rest[1:].split(":", 1)[1]
+    field, _, reason = rest.removeprefix(": ").partition(": ")
+    assert field.strip() and reason.strip(), message
+
+
+# Text that no loader may choke on: binary, nesting past the recursion limit, huge numbers.
+HOSTILE_TEXTS = (
+    "\xff\xfe\x00garbage",  # written as Latin-1 bytes: not UTF-8
+    "a: " + "{b: " * 1200 + "}" * 1200,  # nesting past the recursion limit
+    "&a [*a, *a]",
+    "!!python/object:os.system ls",
+    f"duration: {HUGE_INT}",
+    "duration: .nan\n",
+    "- - - - -",
+    "",
+    "\ufeff",
+)

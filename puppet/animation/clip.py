@@ -223,7 +223,11 @@ class Clip:
 
 
 def _number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    """A finite number that fits a float (not a bool, not an integer past the float range)."""
+    try:
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def _parse_track(fail, name: str, spec: Any, duration: float, loop: bool) -> Track:
@@ -326,7 +330,10 @@ def parse_clip(data: Any, path: Path | str = "<memory>") -> Clip:
                 raise fail(f"tracks.{tr.name}", f"animates a channel that {channels[ch]} already does")
             channels[ch] = tr.name
     audio = []
-    for i, m in enumerate(data.get("audio", []) or []):
+    markers = data.get("audio", []) or []
+    if not isinstance(markers, list):
+        raise fail("audio", "expected a list of {t: seconds, sound: name}")
+    for i, m in enumerate(markers):
         where = f"audio[{i}]"
         if not isinstance(m, dict) or set(m) != {"t", "sound"}:
             raise fail(where, "expected {t: seconds, sound: name}")
@@ -346,8 +353,12 @@ def load_clip(path: Path | str) -> Clip:
         data = yaml.safe_load(path.read_text())
     except OSError as e:
         raise ClipError(f"{path}: <file>: {e.strerror}") from None
+    except UnicodeDecodeError as e:
+        raise ClipError(f"{path}: <file>: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except yaml.YAMLError as e:
         raise ClipError(f"{path}: <yaml>: {e}") from None
+    except RecursionError:
+        raise ClipError(f"{path}: <yaml>: nested too deeply") from None
     clip = parse_clip(data, path)
     if clip.name != path.stem:
         raise ClipError(f"{path}: name: {clip.name!r} must match the file name {path.stem!r}")
