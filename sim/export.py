@@ -177,7 +177,10 @@ def _motion_duration(task: str) -> float:
     except ImportError:
         raise SystemExit(f"episodic task {task!r}: no sim.reference.episodic here to read the "
                          "motion's duration from; pass --duration SECONDS") from None
-    return float(EpisodicMotion.load(task).duration)
+    try:
+        return float(EpisodicMotion.load(task).duration)
+    except FileNotFoundError as e:
+        raise SystemExit(f"{e}; or pass --duration SECONDS") from None
 
 
 def main(argv: list[str] | None = None) -> int:
