@@ -217,6 +217,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, help="write an MP4 video here")
     p.add_argument("--plot", type=Path, help="write a PNG of joint trajectories and contacts")
     p.add_argument("--view", action="store_true", help="open the interactive viewer")
+    p.add_argument("--size", default="640x480", help="video size WIDTHxHEIGHT (default 640x480)")
+    p.add_argument("--fps", type=float, default=30.0, help="video frames per second")
     p.add_argument("--vx", type=float, default=0.35, help="walking: forward speed, m/s")
     p.add_argument("--vy", type=float, default=0.0, help="walking: lateral speed, m/s")
     p.add_argument("--yaw-rate", type=float, default=0.0, help="walking: turning rate, rad/s")
@@ -247,7 +249,11 @@ def main(argv: list[str] | None = None) -> int:
     elif args.plot:
         log.info("plot: %s", plot(t, state, args.plot, title))
     if args.out:
-        log.info("video: %s", render_video(t, state, args.out))
+        try:
+            width, height = (int(x) for x in args.size.lower().split("x"))
+        except ValueError:
+            p.error(f"--size {args.size!r}: expected WIDTHxHEIGHT, e.g. 640x480")
+        log.info("video: %s", render_video(t, state, args.out, args.fps, width, height))
     if args.view:
         if not os.environ.get("DISPLAY") and sys.platform.startswith("linux"):
             p.error("--view needs a display (DISPLAY is not set)")
