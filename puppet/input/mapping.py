@@ -42,6 +42,14 @@ DEVICES: tuple[str, ...] = ("gamepad", "keyboard")
 TOUCH_INPUTS: tuple[str, ...] = tuple(f"pad{p}_{q}" for p in (0, 1) for q in QUADRANTS)
 
 
+MAX_SCALE = 1e6  # largest axis scale magnitude (intents are clamped to -1..1 anyway)
+
+
+def _seconds(x: Any) -> bool:
+    """A long-press time: a number of seconds in [0.05, 5] (not a bool)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and 0.05 <= x <= 5.0
+
+
 class MappingError(ValueError):
     """A button map is malformed: the message names the file, the key and the reason."""
 
@@ -171,7 +179,7 @@ class _Loader:
         if device not in DEVICES:
             raise self.fail("device", f"expected one of {', '.join(DEVICES)}, got {device!r}")
         long_press_s = data.get("long_press_s", 0.5)
-        if not isinstance(long_press_s, (int, float)) or not 0.05 <= long_press_s <= 5.0:
+        if not _seconds(long_press_s):
             raise self.fail("long_press_s", f"expected seconds in [0.05, 5], got {long_press_s!r}")
         labels = data.get("labels", {}) or {}
         if not isinstance(labels, dict):
@@ -218,7 +226,7 @@ class _Loader:
                 if modifier not in modifiers:
                     raise self.fail(f"{key}.with", f"{modifier!r} is not declared in 'modifiers'")
             long_s = b.get("long_s", long_press_s)
-            if not isinstance(long_s, (int, float)) or not 0.05 <= long_s <= 5.0:
+            if not _seconds(long_s):
                 raise self.fail(f"{key}.long_s", f"expected seconds in [0.05, 5], got {long_s!r}")
             ident = (inp, modifier, on)
             if ident in seen and on != "hold":
@@ -248,8 +256,10 @@ class _Loader:
                 if inp not in AXES:
                     raise self.fail(f"{key}.input", f"{inp!r} is not an axis; valid: {', '.join(AXES)}")
                 scale = spec.get("scale", 1.0)
-                if not isinstance(scale, (int, float)) or scale == 0:
-                    raise self.fail(f"{key}.scale", f"expected a non-zero number, got {scale!r}")
+                if (isinstance(scale, bool) or not isinstance(scale, (int, float)) or scale == 0
+                        or not -MAX_SCALE <= scale <= MAX_SCALE):  # NaN fails the range too
+                    raise self.fail(f"{key}.scale", f"expected a non-zero number in "
+                                                    f"[-{MAX_SCALE:g}, {MAX_SCALE:g}], got {scale!r}")
                 out.append(AxisBinding(intent, input=inp, scale=float(scale)))
             else:
                 if "positive" not in spec or "negative" not in spec:
@@ -270,6 +280,10 @@ def load_mapping(path: Path | str) -> ButtonMap:
         raise MappingError(f"{path}: file not found; maps in {MAPPINGS_DIR}: {', '.join(available)}")
     try:
         data = yaml.safe_load(path.read_text())
+    except UnicodeDecodeError as e:
+        raise MappingError(f"{path}: <file>: not UTF-8 text ({e.reason} at byte {e.start})") from None
     except yaml.YAMLError as e:
         raise MappingError(f"{path}: <yaml>: {e}") from None
+    except RecursionError:
+        raise MappingError(f"{path}: <yaml>: nested too deeply") from None
     return _Loader(path).load(data)
