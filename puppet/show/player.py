@@ -287,9 +287,14 @@ def run(args: argparse.Namespace) -> int:
             log.error("--video needs the twin in this process; it is not available with --live")
             return 2
         from puppet.show.live import play_live
+        from puppet.transport.pairing import PairingError
 
-        report = play_live(show, robot=args.robot, endpoint=args.connect, telemetry=telemetry,
-                           wait_s=args.wait, progress=say)
+        try:
+            report = play_live(show, robot=args.robot, endpoint=args.connect, telemetry=telemetry,
+                               wait_s=args.wait, progress=say)
+        except (RuntimeError, PairingError) as e:
+            log.error("%s", e)
+            return 1
     else:
         from puppet.policy.library import PolicyLibrary
 
