@@ -76,3 +76,19 @@ def test_training_smoke_run_raises_the_reward(tmp_path):
     assert again.load() and again.iteration == 14 and again.samples == 14 * 64 * 16
     trainer.env.close()
     again.env.close()
+
+
+@pytest.mark.parametrize("name", ["walking", "happy_dance", "excited", "jump", "tantrum", "wave", "spin",
+                                  "stomp", "bow"])
+def test_every_task_resets_and_steps_without_nan(name):
+    from sim.envs.tasks import make_task
+
+    env = PuppetEnv(make_task(name), EnvConfig(num_envs=4, seed=5))
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        (actor, critic), reward, terminated, timeout, info = env.step(rng.normal(0, 0.2, (4, ROBOT.num_joints)))
+        assert np.isfinite(actor).all() and np.isfinite(critic).all() and np.isfinite(reward).all()
+    assert actor.shape[1] == env.layout.size
+    if env.task.kind == "episodic":
+        assert np.all((env.phase >= 0) & (env.phase <= 1))
+    env.close()

@@ -120,8 +120,8 @@ def test_jump_has_a_ballistic_flight_phase(motions):
 
 def test_reward_boost_windows(motions):
     ex = motions["excited"].extra_weights(np.array([0.1, 0.4, 0.9]))
-    assert ex["angular_velocity_xy"].tolist() == [0.0, 1.5, 0.0]
-    assert set(ex) == {"angular_velocity_xy", "angular_velocity_z"}
+    assert ex["angvel_xy"].tolist() == [0.0, 1.5, 0.0]
+    assert set(ex) == {"angvel_xy", "angvel_z"}
     jump = motions["jump"]
     w = jump.extra_weights(np.array([0.2, 0.43, 0.8]))
     assert set(w) == {"torso_height", "torso_orientation", "contact"}

@@ -110,8 +110,10 @@ class EpisodicTask:
         self.name = name
         self.motion = EpisodicMotion.load(name)
         self.episode_seconds = self.motion.duration + 0.5
-        self.boosts = tuple(WeightBoost(**b) if isinstance(b, dict) else b
-                            for b in getattr(self.motion, "boosts", ()))
+        # The motion file's boost windows, one WeightBoost per (window, term); term names
+        # are the reward table's (sim/envs/rewards.py WEIGHTS), checked here.
+        self.boosts = tuple(WeightBoost(term, w.phi_start, w.phi_end, w.extra_weight)
+                            for w in self.motion.boosts for term in w.terms)
 
     def sample_commands(self, rng, n):
         return np.zeros((n, 0))

@@ -36,5 +36,5 @@ keys:
     torso: {z: 0.0, roll: 0.0, yaw: 0.0}
     neck: {neck_pitch: 0.0, neck_forward: 0.0}
 reward_boosts:
-  - {phi_start: 0.21, phi_end: 0.62, terms: [angular_velocity_xy, angular_velocity_z],
+  - {phi_start: 0.21, phi_end: 0.62, terms: [angvel_xy, angvel_z],
      extra_weight: 1.5}

@@ -35,14 +35,12 @@ from sim.reference.spatial import (angular_velocity, euler_zyx, matrix_to_quat, 
 from sim.reference.splines import GRAVITY, Curve
 from sim.reference.standing import StandingReference
 from sim.reference.state import RefState
+from sim.envs.rewards import WEIGHTS
 from sim.reference.tables import Axis, build_table
 
 MOTIONS_DIR = Path(__file__).resolve().parents[1] / "motions"
 MOTION_IDS = ("happy_dance", "excited", "jump", "tantrum", "wave", "spin", "stomp", "bow")
-REWARD_TERMS = ("torso_position_xy", "torso_height", "torso_orientation", "linear_velocity_xy",
-                "linear_velocity_z", "angular_velocity_xy", "angular_velocity_z",
-                "leg_joint_positions", "neck_joint_positions", "leg_joint_velocities",
-                "neck_joint_velocities", "contact")
+REWARD_TERMS = tuple(WEIGHTS)  # boost windows name terms of the reward table
 _GROUPS = {"torso": ("x", "y", "z", "roll", "pitch", "yaw"),
            "left_foot": ("x", "y", "z", "yaw"), "right_foot": ("x", "y", "z", "yaw")}
 CONTACT_HEIGHT = 1e-4  # m, a foot whose height offset is below this is on the ground
