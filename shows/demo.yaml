@@ -63,6 +63,7 @@ cues:
   - {episodic: happy_dance, note: "happy dance (episodic cue)"}
   - {wait: 0.5}
   - {audio: happy}
+  - {wait: 1.0}
 
   # Motion stop (menu button).
   - {press: menu, note: "motion stop (menu)"}
