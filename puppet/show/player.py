@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Callable
 
 import mujoco
+import numpy as np
 
 from puppet.animation.engine import AnimationEngine
 from puppet.animation.library import ClipLibrary
@@ -105,27 +106,28 @@ class ShowOperator:
         return OperatorTick(t, frame, due, tick, self.outbox.step(tick.output, buttons), notes)
 
 
-def _rounded(x, nd: int = 5):
-    if isinstance(x, float):
-        return round(x, nd)
-    if isinstance(x, (list, tuple)):
-        return [_rounded(v, nd) for v in x]
-    if isinstance(x, dict):
-        return {k: _rounded(v, nd) for k, v in x.items()}
-    return x
+def _r(values, nd: int = 5) -> list[float]:
+    return np.round(np.asarray(values, dtype=float), nd).tolist()
 
 
 def telemetry_record(op: OperatorTick, state: StateMsg | None) -> dict:
-    """One line of the telemetry log: the commands sent and the state received this tick."""
+    """One line of the telemetry log: the commands sent and the state received this tick.
+
+    Units as in docs/protocol.md (``cmd``: the policy and show messages' commands in field
+    order; ``state``: the state message's fields), rounded to 1e-5.
+    """
     p = op.sent.policy
-    rec = {"t": round(op.t, 4), "requests": list(op.driver.output.requests),
-           "cmd": {"mode": p.mode, "motion": p.motion, "stand": p.stand.to_array().tolist(),
-                   "walk": p.walk.to_array().tolist(), "show": op.sent.show.show.to_array().tolist()}}
+    rec: dict = {"t": round(op.t, 4), "requests": list(op.driver.output.requests),
+                 "cmd": {"mode": p.mode, "motion": p.motion, "stand": _r(p.stand.to_array()),
+                         "walk": _r(p.walk.to_array()), "show": _r(op.sent.show.show.to_array())}}
     if state is not None:
-        rec["state"] = {k: v for k, v in state.to_dict().items()
-                        if k in ("policy", "phase", "path_frame", "q", "q_des", "tau", "motor_temp",
-                                 "battery_v", "faults")}
-    return _rounded(rec)
+        rec["state"] = {"policy": state.policy,
+                        "phase": None if state.phase is None else round(state.phase, 5),
+                        "path_frame": _r(state.path_frame), "q": _r(state.q),
+                        "q_des": _r(state.q_des), "tau": _r(state.tau, 3),
+                        "motor_temp": _r(state.motor_temp, 2),
+                        "battery_v": round(state.battery_v, 3), "faults": list(state.faults)}
+    return rec
 
 
 class IgnoredActions:
