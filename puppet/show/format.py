@@ -44,6 +44,7 @@ TICK_S = 1.0 / POLICY_RATE_HZ  # the shortest press the 50 Hz engine is sure to 
 TAP_S = 0.1  # s, how long a ``press`` holds its input down
 LONG_MARGIN_S = 0.25  # s, a default ``long_press`` lasts the map's long-press time plus this
 TAIL_S = 2.0  # s, a show without ``duration`` runs this long past its last cue
+MAX_EVENTS = 100_000  # cues after unrolling every repeat (a typo such as repeat: 1000000000)
 AXIS_INTERPOLATIONS = ("step", "linear", "cubic")
 WALK_FIELDS = ("vx", "vy", "yaw_rate")
 TOP_KEYS = ("format", "name", "description", "mapping", "duration", "cues")
@@ -226,7 +227,10 @@ class ShowError(ValueError):
 
 # -- parsing ----------------------------------------------------------------------------------
 def _number(x: Any) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    try:
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    except OverflowError:  # an integer too large for a float
+        return False
 
 
 def sound_names() -> set[str]:
@@ -503,6 +507,12 @@ class _Parser:
         return tuple(s for s in out if s is not None)
 
 
+def unrolled_size(steps: tuple[Step, ...]) -> int:
+    """How many cues ``steps`` schedule once every repeat is unrolled."""
+    return sum(s.cue.count * unrolled_size(s.cue.steps) if isinstance(s.cue, Repeat) else 1
+               for s in steps)
+
+
 def schedule(steps: tuple[Step, ...], start: float = 0.0) -> tuple[list[Scheduled], float]:
     """Unroll ``steps`` beginning at ``start`` (s); returns the events and the block's end."""
     events: list[Scheduled] = []
@@ -570,6 +580,9 @@ def parse_show(data: Any, lines: LineMap, path: str, *, mapping: ButtonMap | str
                      sound_names() if sounds is None else sounds)
     steps = parser.steps(data.get("cues"), "cues")
     issues += parser.issues
+    if unrolled_size(steps) > MAX_EVENTS:
+        top("cues", f"the repeat blocks unroll to {unrolled_size(steps)} cues; at most {MAX_EVENTS}")
+        raise ShowError(issues)
     events, end = schedule(steps)
     events.sort(key=lambda e: e.t)
     _check_holds(events, lambda e, r: issues.append(ShowIssue(path, e.line, e.field, r)))
@@ -603,11 +616,16 @@ def load_show(path: Path | str, **kwargs: Any) -> Show:
         text = path.read_text()
     except OSError as e:
         raise ShowError([ShowIssue(str(path), None, "<file>", e.strerror or str(e))]) from None
+    except UnicodeDecodeError as e:
+        raise ShowError([ShowIssue(str(path), None, "<file>", f"not UTF-8 text ({e.reason} at "
+                                                              f"byte {e.start})")]) from None
     try:
         data, lines = load_with_lines(text)
     except yaml.YAMLError as e:
         reason = " ".join(str(e).split())
         raise ShowError([ShowIssue(str(path), yaml_error_line(e), "<yaml>", reason)]) from None
+    except RecursionError:
+        raise ShowError([ShowIssue(str(path), None, "<yaml>", "nested too deeply")]) from None
     return parse_show(data, lines, str(path), **kwargs)
 
 
