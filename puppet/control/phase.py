@@ -7,6 +7,9 @@ the motion's duration; features are N = 50 Gaussian bases with sigma = 1/N.
 
 from __future__ import annotations
 
+import bisect
+import itertools
+
 import numpy as np
 
 HARMONICS = (1, 2)
@@ -73,26 +76,47 @@ class PhaseRateTable:
                 raise ValueError(f"phase-rate table: axis {name!r} needs >= 2 increasing points")
         if not np.all(np.isfinite(self.values)) or np.any(self.values <= 0):
             raise ValueError("phase-rate table: every rate must be finite and > 0")
+        self._lists = [p.tolist() for p in self.points]
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Rates (N,) at the points ``x`` (N, len(axes)) given in the order of ``axes``."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
-        n, d = x.shape[0], len(self.axes)
-        lower = np.empty((n, d), dtype=int)
-        frac = np.empty((n, d))
+        if x.shape[0] == 1:
+            return np.array([self._evaluate_one(x[0].tolist())])
+        d = len(self.axes)
+        lower = np.empty(x.shape, dtype=int)
+        frac = np.empty(x.shape)
         for k, p in enumerate(self.points):
             xk = np.clip(x[:, k], p[0], p[-1])
             i = np.clip(np.searchsorted(p, xk, side="right") - 1, 0, len(p) - 2)
             lower[:, k] = i
             frac[:, k] = (xk - p[i]) / (p[i + 1] - p[i])
-        out = np.zeros(n)
-        for corner in range(1 << d):
-            bits = [(corner >> k) & 1 for k in range(d)]
-            w = np.ones(n)
-            for k, b in enumerate(bits):
-                w = w * (frac[:, k] if b else 1.0 - frac[:, k])
-            out += w * self.values[tuple(lower[:, k] + b for k, b in enumerate(bits))]
+        # All 2^d corners of each point's grid cell at once: (N, 2^d, d) indices and weights.
+        bits = self._corners(d)
+        idx = lower[:, None, :] + bits[None]
+        w = np.where(bits[None], frac[:, None, :], 1.0 - frac[:, None, :]).prod(axis=2)
+        return (w * self.values[tuple(idx[..., k] for k in range(d))]).sum(axis=1)
+
+    def _evaluate_one(self, x: list[float]) -> float:
+        """One point in plain Python (the 50 Hz runtime case; numpy overhead dominates there)."""
+        cell, frac = [], []
+        for xk, p in zip(x, self._lists):
+            xk = min(max(xk, p[0]), p[-1])
+            i = min(max(bisect.bisect_right(p, xk) - 1, 0), len(p) - 2)
+            cell.append(i)
+            frac.append((xk - p[i]) / (p[i + 1] - p[i]))
+        out = 0.0
+        for corner in itertools.product((0, 1), repeat=len(cell)):
+            w = 1.0
+            for b, f in zip(corner, frac):
+                w *= f if b else 1.0 - f
+            if w:
+                out += w * float(self.values[tuple(i + b for i, b in zip(cell, corner))])
         return out
+
+    @staticmethod
+    def _corners(d: int) -> np.ndarray:
+        return (np.arange(1 << d)[:, None] >> np.arange(d)[None]) & 1
 
     def to_metadata(self) -> dict:
         return {"axes": list(self.axes), "points": [p.tolist() for p in self.points],

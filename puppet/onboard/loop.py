@@ -27,8 +27,9 @@ from dataclasses import dataclass, field
 from puppet.clock import Clock
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
 from puppet.control.kinematics import FeetKinematics
-from puppet.control.lowlevel import LowLevelController, action_to_target
+from puppet.control.lowlevel import action_to_target
 from puppet.onboard.backend import RobotBackend, RobotState
+from puppet.onboard.fastpath import SingleLowLevel
 from puppet.onboard.ports import Port
 from puppet.onboard.safety import Safety, SafetyConfig, SafetyState
 from puppet.onboard.switcher import DT, Switcher, UnavailableMode
@@ -58,7 +59,7 @@ class OnboardLoop:
         self.config = config or OnboardConfig()
         model = getattr(backend, "model", None)
         self.switcher = Switcher(library, feet or FeetKinematics(model))
-        self.lowlevel = LowLevelController(1)
+        self.lowlevel = SingleLowLevel()
         self.telemetry = telemetry or Telemetry()
         self.state: RobotState = backend.read_state()
         self.setpoints = self.state.q.copy()

@@ -31,7 +31,7 @@ class Telemetry:
                 faults: set[str] | tuple[str, ...]) -> StateMsg:
         """One StateMsg (the header is stamped by the publisher)."""
         def floats(a: np.ndarray) -> tuple[float, ...]:
-            return tuple(float(x) for x in a)
+            return tuple(np.asarray(a, dtype=float).tolist())
 
         return StateMsg(
             policy=policy, phase=None if phase is None else float(phase),
