@@ -6,7 +6,7 @@ import pytest
 from puppet.robot import ROBOT
 from sim.reference.checks import measure, sole_outline, support_margin
 from sim.reference.episodic import (MOTION_IDS, EpisodicMotion, MotionFileError, available)
-from sim.reference.spatial import quat_to_matrix, rot_axis, rotation_log
+from puppet.control.rotations import quat_to_matrix, rot_axis, rotation_log
 from sim.reference.splines import GRAVITY
 from sim.reference.standing import StandingReference
 

@@ -8,7 +8,7 @@ import pytest
 from puppet.control.commands import StandCommand
 from puppet.robot import ROBOT
 from sim.reference.checks import measure, sole_outline, support_margin
-from sim.reference.spatial import euler_zyx, quat_to_matrix, rot_axis
+from puppet.control.rotations import euler_zyx, quat_to_matrix, rot_axis
 from sim.reference.standing import StandingReference
 
 FOOT_TOL = 0.5e-3  # m: planted feet stay within this of the nominal stance and of the floor

@@ -7,7 +7,7 @@ from puppet.control.commands import WalkCommand
 from puppet.robot import ROBOT
 from sim.reference.checks import measure
 from sim.reference.gait import GaitFileError, GaitSamples
-from sim.reference.spatial import quat_to_matrix, rotation_log, se2_exp
+from puppet.control.rotations import quat_to_matrix, rotation_log, se2_exp
 from sim.reference.walking import (LEFT_STEP_PHASE, RIGHT_STEP_PHASE, WalkingReference,
                                    generate_direct)
 
@@ -197,7 +197,7 @@ def test_head_commands_offset_the_walks_head(walk):
     # Lower by the offset, less a few mm where the walk's head sits near the neck's reach.
     assert -0.022 < ga.head[0, 2] - gb.head[0, 2] < -0.014
     xpos, xmat = walk.solver.kin.forward(a.torso_pos, quat_to_matrix(a.torso_quat), a.q)
-    from sim.reference.spatial import euler_zyx
+    from puppet.control.rotations import euler_zyx
     np.testing.assert_allclose(xmat[0, walk.solver.kin.head], euler_zyx(0.1, 0.2, 0.4), atol=1e-6)
     np.testing.assert_allclose(a.q[:, ROBOT.indices("leg")], b.q[:, ROBOT.indices("leg")])
 

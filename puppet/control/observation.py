@@ -22,7 +22,7 @@ import numpy as np
 
 from puppet.control import phase as phase_features
 from puppet.control.commands import StandCommand, WalkCommand
-from puppet.control.rotations import quat_from_yaw, quat_mul, quat_conj, quat_to_mat
+from puppet.control.rotations import quat_from_yaw, quat_mul, quat_conj, quat_to_matrix
 from puppet.control.path_frame import to_path
 from puppet.robot import ROBOT, RobotDescription
 
@@ -83,7 +83,7 @@ def normalise_command(kind: str, command: np.ndarray) -> np.ndarray:
 def torso_relative_rotation(torso_quat: np.ndarray, path_yaw: np.ndarray) -> np.ndarray:
     """(N, 6): first two columns of R_path^T R_torso."""
     rel = quat_mul(quat_conj(quat_from_yaw(path_yaw)), torso_quat)
-    mat = quat_to_mat(rel)
+    mat = quat_to_matrix(rel)
     return np.concatenate([mat[:, :, 0], mat[:, :, 1]], axis=1)
 
 

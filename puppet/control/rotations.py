@@ -1,4 +1,11 @@
-"""Vectorised quaternion helpers (wxyz, unit norm), batched over leading axes."""
+"""Batched rotation, quaternion and planar-pose helpers, shared by control, animation and sim.
+
+Conventions: rotation matrices have shape (..., 3, 3) and map body to world
+coordinates; quaternions are (..., 4) in (w, x, y, z) order, as MuJoCo stores
+them, unit norm; angles are radians. ZYX Euler angles are given as (roll,
+pitch, yaw) and compose as R = Rz(yaw) @ Ry(pitch) @ Rx(roll). A planar pose
+is (..., 3) = (x, y, yaw).
+"""
 
 from __future__ import annotations
 
@@ -19,15 +26,6 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def quat_conj(q: np.ndarray) -> np.ndarray:
     return q * np.array([1.0, -1.0, -1.0, -1.0])
 
-
-def quat_to_mat(q: np.ndarray) -> np.ndarray:
-    """(..., 4) -> (..., 3, 3) rotation matrices."""
-    w, x, y, z = np.moveaxis(q, -1, 0)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
-        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
-        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=-2)
 
 
 def quat_from_yaw(yaw: np.ndarray) -> np.ndarray:
@@ -57,12 +55,12 @@ def yaw_of(q: np.ndarray) -> np.ndarray:
 
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors v (..., 3) by q."""
-    return np.einsum("...ij,...j->...i", quat_to_mat(q), v)
+    return np.einsum("...ij,...j->...i", quat_to_matrix(q), v)
 
 
 def rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Express world vectors v (..., 3) in q's frame."""
-    return np.einsum("...ji,...j->...i", quat_to_mat(q), v)
+    return np.einsum("...ji,...j->...i", quat_to_matrix(q), v)
 
 
 def box_minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -76,3 +74,131 @@ def box_minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def rot_axis(axis: int, angle: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation by ``angle`` (...,) about the principal axis 0=x, 1=y, 2=z."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    out = np.zeros(angle.shape + (3, 3))
+    i, j = [(1, 2), (2, 0), (0, 1)][axis]
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    out[..., i, j] = -s
+    out[..., j, i] = s
+    return out
+
+
+def euler_zyx(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) = Rz(yaw) Ry(pitch) Rx(roll)."""
+    return rot_axis(2, yaw) @ rot_axis(1, pitch) @ rot_axis(0, roll)
+
+
+def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
+    """(..., 3) (roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll); pitch in [-pi/2, pi/2]."""
+    roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
+    pitch = np.arcsin(np.clip(-R[..., 2, 0], -1.0, 1.0))
+    yaw = np.arctan2(R[..., 1, 0], R[..., 0, 0])
+    return np.stack([roll, pitch, yaw], axis=-1)
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """(..., 4) unit quaternion (w, x, y, z) with w >= 0 of the rotation matrices R (..., 3, 3)."""
+    R = np.asarray(R, dtype=float)
+    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
+    # Four candidate magnitudes; pick the numerically largest per element.
+    cand = np.stack([1 + m00 + m11 + m22, 1 + m00 - m11 - m22,
+                     1 - m00 + m11 - m22, 1 - m00 - m11 + m22], axis=-1)
+    k = np.argmax(cand, axis=-1)
+    r = 0.5 * np.sqrt(np.maximum(np.take_along_axis(cand, k[..., None], -1)[..., 0], 1e-300))
+    f = 0.25 / r
+    a21, a12 = R[..., 2, 1], R[..., 1, 2]
+    a02, a20 = R[..., 0, 2], R[..., 2, 0]
+    a10, a01 = R[..., 1, 0], R[..., 0, 1]
+    d21, d02, d10 = a21 - a12, a02 - a20, a10 - a01
+    s21, s02, s10 = a21 + a12, a02 + a20, a10 + a01
+    q = np.stack([
+        np.select([k == 0, k == 1, k == 2], [r, d21 * f, d02 * f], d10 * f),
+        np.select([k == 0, k == 1, k == 2], [d21 * f, r, s10 * f], s02 * f),
+        np.select([k == 0, k == 1, k == 2], [d02 * f, s10 * f, r], s21 * f),
+        np.select([k == 0, k == 1, k == 2], [d10 * f, s02 * f, s21 * f], r),
+    ], axis=-1)
+    return q * np.where(q[..., :1] < 0, -1.0, 1.0)
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation matrices of the quaternions q (..., 4) (w, x, y, z); q is normalised."""
+    q = np.asarray(q, dtype=float)
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+    ], axis=-2)
+
+
+
+
+def rotation_log(R: np.ndarray) -> np.ndarray:
+    """(..., 3) rotation vector (axis * angle, rad) of R (..., 3, 3); angles below pi."""
+    cos = np.clip((np.trace(R, axis1=-2, axis2=-1) - 1) / 2, -1.0, 1.0)
+    angle = np.arccos(cos)
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0],
+                  R[..., 1, 0] - R[..., 0, 1]], axis=-1)
+    sin = np.sin(angle)
+    scale = np.where(sin > 1e-9, angle / (2 * np.where(sin > 1e-9, sin, 1.0)), 0.5)
+    return v * scale[..., None]
+
+
+def angular_velocity(R_prev: np.ndarray, R_next: np.ndarray, dt) -> np.ndarray:
+    """(..., 3) world-frame angular velocity (rad/s) taking R_prev to R_next over ``dt`` s
+    (a scalar or an array broadcasting against (..., 3))."""
+    return rotation_log(R_next @ np.swapaxes(R_prev, -1, -2)) / dt
+
+
+
+def se2_compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(..., 3) planar pose a * b: b given in a's frame, returned in a's parent frame."""
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    return np.stack([a[..., 0] + c * b[..., 0] - s * b[..., 1],
+                     a[..., 1] + s * b[..., 0] + c * b[..., 1],
+                     a[..., 2] + b[..., 2]], axis=-1)
+
+
+def se2_inverse(a: np.ndarray) -> np.ndarray:
+    """(..., 3) inverse planar pose."""
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    return np.stack([-c * a[..., 0] - s * a[..., 1], s * a[..., 0] - c * a[..., 1], -a[..., 2]],
+                    axis=-1)
+
+
+def se2_exp(twist: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(..., 3) pose reached after ``t`` s (...,) moving with the body-frame twist (vx, vy, omega).
+
+    This is how a path frame moves under a constant velocity command: a circular arc
+    (a straight line when omega is zero).
+    """
+    vx, vy, w = twist[..., 0], twist[..., 1], twist[..., 2]
+    th = w * t
+    small = np.abs(th) < 1e-6
+    th_safe = np.where(small, 1.0, th)
+    # sin(th)/th and (1 - cos(th))/th, with their series near zero.
+    a = np.where(small, 1 - th ** 2 / 6, np.sin(th_safe) / th_safe)
+    b = np.where(small, th / 2 - th ** 3 / 24, (1 - np.cos(th_safe)) / th_safe)
+    return np.stack([t * (a * vx - b * vy), t * (b * vx + a * vy), th], axis=-1)
+
+
+def rotation_exp(v: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotation matrix of the rotation vector v (..., 3) (axis * angle, rad)."""
+    v = np.asarray(v, dtype=float)
+    angle = np.linalg.norm(v, axis=-1)
+    small = angle < 1e-9
+    safe = np.where(small, 1.0, angle)
+    a = np.where(small, 1.0 - angle ** 2 / 6, np.sin(angle) / safe)
+    b = np.where(small, 0.5 - angle ** 2 / 24, (1 - np.cos(angle)) / safe ** 2)
+    K = np.zeros(v.shape[:-1] + (3, 3))
+    K[..., 0, 1], K[..., 0, 2], K[..., 1, 2] = -v[..., 2], v[..., 1], -v[..., 0]
+    K[..., 1, 0], K[..., 2, 0], K[..., 2, 1] = v[..., 2], -v[..., 1], v[..., 0]
+    return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)

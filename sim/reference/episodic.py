@@ -30,7 +30,7 @@ import numpy as np
 import yaml
 
 from sim.reference.pose import PoseSolver, PoseTargets
-from sim.reference.spatial import (angular_velocity, euler_zyx, matrix_to_quat, quat_to_matrix,
+from puppet.control.rotations import (angular_velocity, euler_zyx, matrix_to_quat, quat_to_matrix,
                                    rot_axis)
 from sim.reference.splines import GRAVITY, Curve
 from sim.reference.standing import StandingReference

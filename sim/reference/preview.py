@@ -23,7 +23,7 @@ import numpy as np
 
 from puppet.control.commands import StandCommand
 from puppet.robot import ROBOT
-from sim.reference.spatial import se2_exp
+from puppet.control.rotations import se2_exp
 from sim.reference.state import RefState
 
 log = logging.getLogger(__name__)

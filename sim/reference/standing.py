@@ -20,7 +20,7 @@ import numpy as np
 from puppet.control.commands import StandCommand
 from sim.reference.kinematics import Kinematics
 from sim.reference.pose import PoseSolver, PoseTargets
-from sim.reference.spatial import euler_zyx, matrix_to_quat, rot_axis
+from puppet.control.rotations import euler_zyx, matrix_to_quat, rot_axis
 from sim.reference.state import RefState
 
 _CMD = {name: i for i, name in enumerate(StandCommand.names())}

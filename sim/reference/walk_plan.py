@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.reference.gait import GaitParams
-from sim.reference.spatial import se2_compose, se2_exp, se2_inverse
+from puppet.control.rotations import se2_compose, se2_exp, se2_inverse
 
 GRAVITY = 9.81  # m/s^2
 LEFT_STEP_PHASE = 0.0  # the left foot lifts off here

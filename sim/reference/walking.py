@@ -28,7 +28,7 @@ from puppet.control.commands import WalkCommand
 from puppet.robot import MODEL_PATH
 from sim.reference.gait import DEFAULT_GAIT, GaitParams, GaitSamples
 from sim.reference.pose import PoseSolver, PoseTargets
-from sim.reference.spatial import (angular_velocity, euler_zyx, matrix_to_quat, quat_to_matrix,
+from puppet.control.rotations import (angular_velocity, euler_zyx, matrix_to_quat, quat_to_matrix,
                                    rot_axis, rotation_exp, se2_exp)
 from sim.reference.standing import StandingReference
 from sim.reference.state import RefState
