@@ -236,3 +236,13 @@ def test_library_keeps_good_files_and_reports_refused(folder, stand_file, tmp_pa
     message = lib.missing("walk")
     assert "walk" in message and "old.onnx" in message and "robot hash" in message
     assert PolicyLibrary.load(tmp_path / "nowhere").modes == ()
+
+
+def test_phase_rate_table_single_point_path_matches_the_batch():
+    table = gait_timing().phase_rate
+    x = np.random.default_rng(3).uniform([-0.5, -0.5, -2.0], [0.9, 0.5, 2.0], (300, 3))
+    batch = table.evaluate(x)
+    one = np.array([table.evaluate(row[None])[0] for row in x])
+    np.testing.assert_allclose(one, batch, rtol=1e-12)
+    again = type(table).from_metadata(json.loads(json.dumps(table.to_metadata())))
+    np.testing.assert_array_equal(again.evaluate(x), batch)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import signal
 import sys
 import time
 
@@ -56,12 +57,17 @@ def open_audio(spec: str, start_time: float):
     return AudioEngine(library, sink, start_time=start_time)
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def run(args: argparse.Namespace) -> int:
     from puppet.control.kinematics import FeetKinematics
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardConfig, OnboardLoop
     from puppet.onboard.ports import ZenohPort
     from puppet.onboard.safety import SafetyConfig
+    from puppet.onboard.switcher import DT
     from puppet.onboard.twin import MujocoTwin
     from puppet.policy.library import PolicyLibrary
     from puppet.transport import Inbox, KeySpace, Link, PairingError, SessionConfig, load_secret
@@ -86,6 +92,9 @@ def run(args: argparse.Namespace) -> int:
              ", ".join(library.modes) or "none", "simulated" if args.fast else "real-time")
     if args.ready:
         print(json.dumps({"ready": True}), flush=True)
+    # SIGTERM (service stop, a test's terminate) ends the loop like Ctrl-C: audio and
+    # Zenoh are closed cleanly.
+    signal.signal(signal.SIGTERM, _interrupt)
     wall = time.perf_counter()
     try:
         loop.run(args.seconds)
@@ -94,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         loop.close()
         port.close()
-    sim_s = loop.ticks / 50.0
+    sim_s = loop.ticks * DT
     log.info("ran %.1f s of loop time in %.1f s wall; final state %s, faults %s", sim_s,
              time.perf_counter() - wall, loop.policy_name, sorted(loop.safety.faults))
     return 0
