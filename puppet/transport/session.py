@@ -9,7 +9,8 @@ to the same (``tcp/<robot-ip>:7447``).
 
 Environment overrides (comma-separated endpoint lists):
 ``PUPPET_ZENOH_LISTEN``, ``PUPPET_ZENOH_CONNECT``; ``PUPPET_ZENOH_MULTICAST=1``
-turns multicast scouting back on.
+turns multicast scouting back on. ``PUPPET_LINK_FAULTS`` makes what this
+process sends lossy (drop, delay, duplicate, reorder; puppet/reliability/faults.py).
 """
 
 from __future__ import annotations
@@ -81,7 +82,11 @@ def open_session(config: SessionConfig) -> zenoh.Session:
     log.info("opening zenoh %s session: listen=%s connect=%s multicast=%s", config.mode,
              list(config.listen), list(config.connect), config.multicast)
     try:
-        return zenoh.open(config.to_zenoh())
+        session = zenoh.open(config.to_zenoh())
     except zenoh.ZError as e:
         raise RuntimeError(f"cannot open zenoh session (listen={list(config.listen)}, "
                            f"connect={list(config.connect)}): {e}") from e
+    # Fault injection for tests and soaks (PUPPET_LINK_FAULTS; off when unset): a lossy link.
+    from puppet.reliability.faults import wrap_from_env
+
+    return wrap_from_env(session)
