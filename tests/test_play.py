@@ -59,9 +59,11 @@ def test_headless_play_writes_report_telemetry_video_and_audio(tmp_path, short_s
     assert len(lines) == 151
     rec = json.loads(lines[60])
     assert rec["cmd"]["mode"] in ("stand", "walk") and len(rec["state"]["q"]) == 14
-    assert (out / "twin.mp4").stat().st_size > 1000 and report["outputs"]["video_frames"] == 31  # every 5th tick
+    assert (out / "twin.mp4").stat().st_size > 1000
+    assert report["outputs"]["video_frames"] == 31  # every 5th of 151 ticks
     with wave.open(str(out / "mix.wav")) as w:
-        assert w.getnchannels() == 2 and w.getnframes() / w.getframerate() == pytest.approx(3.0, abs=0.1)
+        assert w.getnchannels() == 2
+        assert w.getnframes() / w.getframerate() == pytest.approx(3.0, abs=0.1)
 
 
 def test_play_is_deterministic(short_show):

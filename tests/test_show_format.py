@@ -1,4 +1,4 @@
-"""Show files: timing (at / after / repeat), names resolved through the map, every error with its line."""
+"""Show files: timing (at / after / repeat), names through the map, every error with its line."""
 
 import textwrap
 
@@ -45,7 +45,8 @@ def test_after_counts_from_the_end_of_the_previous_cue_and_at_is_absolute(tmp_pa
     hold = [e for e in show.events if isinstance(e.cue, Button) and e.cue.gesture == "hold"][0]
     assert hold.t == pytest.approx(TAP_S + 0.5) and hold.end == pytest.approx(TAP_S + 2.5)
     assert by_type[ClipCue].t == pytest.approx(hold.end)
-    long = [e for e in show.events if isinstance(e.cue, Button) and e.cue.gesture == "long_press"][0]
+    long = [e for e in show.events
+            if isinstance(e.cue, Button) and e.cue.gesture == "long_press"][0]
     # After the wait, which follows the (instantaneous) audio cue at 1.0 s.
     assert long.t == pytest.approx(2.0)
     # The map's long-press time for R4 is 0.5 s; a default long press is held a bit longer.

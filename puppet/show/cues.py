@@ -173,7 +173,8 @@ def message_from_cue(cue: Cue) -> CueMsg:
     if isinstance(cue, MotionStopCue):
         return CueMsg(cue="motion_stop")
     if isinstance(cue, WalkCue):
-        return CueMsg(cue="walk", vx=cue.vx, vy=cue.vy, yaw_rate=cue.yaw_rate, duration=cue.duration)
+        return CueMsg(cue="walk", vx=cue.vx, vy=cue.vy, yaw_rate=cue.yaw_rate,
+                      duration=cue.duration)
     if isinstance(cue, ClipCue):
         return CueMsg(cue="clip", name=cue.name)
     if isinstance(cue, EpisodicCue):

@@ -280,10 +280,11 @@ class _Parser:
             return None
         return float(value)
 
-    def name(self, value: Any, where: str, valid: set[str] | tuple[str, ...], what: str) -> str | None:
+    def name(self, value: Any, where: str, valid: set[str] | tuple[str, ...],
+             what: str) -> str | None:
         if isinstance(value, bool):
-            self.issue(where, f"expected a {what} name, got {value!r}; YAML reads bare yes/no/on/off "
-                              "as true/false, so quote the name (\"yes\")")
+            self.issue(where, f"expected a {what} name, got {value!r}; YAML reads bare "
+                              "yes/no/on/off as true/false, so quote the name (\"yes\")")
             return None
         if not isinstance(value, str) or not value:
             self.issue(where, f"expected a {what} name, got {value!r}")
@@ -306,7 +307,8 @@ class _Parser:
             raw.startswith(KEY_PREFIX)
         if not known:
             names = sorted(set(self.map.labels) | self.bound)
-            self.issue(where, f"unknown input {label!r} for map {self.map.name}; valid: {', '.join(names)}")
+            self.issue(where, f"unknown input {label!r} for map {self.map.name}; "
+                              f"valid: {', '.join(names)}")
             return None
         if axis and not is_axis:
             self.issue(where, f"{label!r} is a button, not an axis; use press/hold/release")
@@ -410,7 +412,8 @@ class _Parser:
         for k, v in spec.items():
             kw = f"{where}.show.{k}"
             if k not in ShowCommand.RANGES:
-                self.issue(kw, f"unknown show-function channel; valid: {', '.join(ShowCommand.names())}")
+                self.issue(kw, "unknown show-function channel; valid: "
+                               f"{', '.join(ShowCommand.names())}")
             elif not _number(v):
                 self.issue(kw, f"expected a number, got {v!r}")
             else:
@@ -441,7 +444,8 @@ class _Parser:
             name = self.name(d["clip"], f"{where}.clip", set(self.clips), "clip")
             return ClipCue(name) if name else None
         if kind == "episodic":
-            name = self.name(d["episodic"], f"{where}.episodic", EPISODIC_MOTIONS, "episodic motion")
+            name = self.name(d["episodic"], f"{where}.episodic", EPISODIC_MOTIONS,
+                             "episodic motion")
             return EpisodicCue(name, self.clips.get(name, 0.0)) if name else None
         if kind == "audio":
             name = self.name(d["audio"], f"{where}.audio", self.sounds, "sound")
@@ -463,7 +467,8 @@ class _Parser:
             return Wait(s) if s is not None else None
         count = d["repeat"]
         if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-            self.issue(f"{where}.repeat", f"expected a positive whole number of passes, got {count!r}")
+            self.issue(f"{where}.repeat",
+                       f"expected a positive whole number of passes, got {count!r}")
             count = 1
         if "cues" not in d:
             self.issue(f"{where}.cues", "a repeat block needs a 'cues' list")
@@ -478,7 +483,8 @@ class _Parser:
         kinds = [k for k in d if k in CUE_PARAMS]
         if len(kinds) != 1:
             found = f"found {', '.join(map(str, kinds))}" if kinds else "found none"
-            self.issue(where, f"a cue needs exactly one action ({found}); valid: {', '.join(CUE_PARAMS)}")
+            self.issue(where, f"a cue needs exactly one action ({found}); "
+                              f"valid: {', '.join(CUE_PARAMS)}")
             return None
         kind = kinds[0]
         allowed = set(TIMING_KEYS) | {kind} | set(CUE_PARAMS[kind])
@@ -581,7 +587,8 @@ def parse_show(data: Any, lines: LineMap, path: str, *, mapping: ButtonMap | str
     steps = parser.steps(data.get("cues"), "cues")
     issues += parser.issues
     if unrolled_size(steps) > MAX_EVENTS:
-        top("cues", f"the repeat blocks unroll to {unrolled_size(steps)} cues; at most {MAX_EVENTS}")
+        top("cues", f"the repeat blocks unroll to {unrolled_size(steps)} cues; "
+                    f"at most {MAX_EVENTS}")
         raise ShowError(issues)
     events, end = schedule(steps)
     events.sort(key=lambda e: e.t)
@@ -610,7 +617,7 @@ def resolve_show_path(path: Path | str) -> Path:
 
 
 def load_show(path: Path | str, **kwargs: Any) -> Show:
-    """Load and validate a show file; raises ShowError listing every problem (see ``parse_show``)."""
+    """Load and validate a show file; raises ShowError listing every problem (``parse_show``)."""
     path = resolve_show_path(path)
     try:
         text = path.read_text()

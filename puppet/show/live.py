@@ -23,7 +23,8 @@ from puppet.clock import RealClock
 from puppet.show.format import Show
 from puppet.show.player import DT, PROGRESS_EVERY_S, IgnoredActions, ShowOperator, telemetry_record
 from puppet.show.report import ReportBuilder
-from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, load_secret, open_session
+from puppet.transport import (Inbox, KeySpace, Link, SessionConfig, StateMsg, load_secret,
+                              open_session)
 from puppet.transport.session import ONBOARD_ENDPOINT
 
 log = logging.getLogger(__name__)

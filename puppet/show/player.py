@@ -254,9 +254,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=None,
                    help="output folder for the report and telemetry (default out/play/NAME)")
     p.add_argument("--report", type=Path, help="JSON report path (default OUT/report.json)")
-    p.add_argument("--telemetry", type=Path, help="telemetry log, JSON lines (default OUT/telemetry.jsonl)")
+    p.add_argument("--telemetry", type=Path,
+                   help="telemetry log, JSON lines (default OUT/telemetry.jsonl)")
     p.add_argument("--video", type=Path, metavar="OUT.mp4", help="render the twin to this MP4")
-    p.add_argument("--audio", type=Path, metavar="OUT.wav", help="write the onboard audio mix to this WAV")
+    p.add_argument("--audio", type=Path, metavar="OUT.wav",
+                   help="write the onboard audio mix to this WAV")
     p.add_argument("--fps", type=float, default=25.0, help="video frame rate (default 25)")
     p.add_argument("--size", default="640x480", help="video size WxH (default 640x480)")
     p.add_argument("--seed", type=int, default=0, help="twin seed (actuator terms, noise)")

@@ -107,7 +107,8 @@ def _yaml(v) -> str:
 class Recorder:
     """Records one session for ``mapping`` (see the module docstring)."""
 
-    def __init__(self, mapping: ButtonMap, *, name: str = "recording", description: str = "") -> None:
+    def __init__(self, mapping: ButtonMap, *, name: str = "recording",
+                 description: str = "") -> None:
         self.mapping = mapping
         self.name, self.description = name, description
         self._reads = _bound_inputs(mapping)
@@ -131,9 +132,10 @@ class Recorder:
 
     def _mapping_ref(self) -> str:
         """The map by name when it is one of mappings/, else by its path."""
-        if (MAPPINGS_DIR / f"{self.mapping.name}.yaml").resolve() == Path(self.mapping.path).resolve():
+        own = Path(self.mapping.path).resolve()
+        if (MAPPINGS_DIR / f"{self.mapping.name}.yaml").resolve() == own:
             return self.mapping.name
-        return str(Path(self.mapping.path).resolve())
+        return str(own)
 
     def _label(self, raw: str) -> str:
         return self._labels.get(raw, raw)

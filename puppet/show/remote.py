@@ -51,9 +51,11 @@ STALE_S = 0.5  # RemoteSource: no input message for this long -> no device
 
 def _frame(t: float, held: set[str], axes: dict[str, float]) -> InputFrame:
     return InputFrame(
-        t=t, axes=dict(axes), buttons=frozenset(h for h in held if h in BUTTONS or h.startswith("key_")),
+        t=t, axes=dict(axes),
+        buttons=frozenset(h for h in held if h in BUTTONS or h.startswith("key_")),
         paddles=frozenset(h for h in held if h in PADDLES),
-        touches=tuple(quadrant_touch(h) for h in sorted(held) if h in TOUCH_INPUTS), source="remote")
+        touches=tuple(quadrant_touch(h) for h in sorted(held) if h in TOUCH_INPUTS),
+        source="remote")
 
 
 class Remote:
@@ -93,7 +95,7 @@ class Remote:
 
     def walk(self, vx: float = 0.0, vy: float = 0.0, yaw_rate: float = 0.0,
              duration: float | None = None) -> CueMsg:
-        """Walk at path velocities (m/s, m/s, rad/s) for ``duration`` s (None: until the next cue)."""
+        """Walk at path velocities (m/s, m/s, rad/s) for ``duration`` s (None: until a cue)."""
         return self.cue("walk", vx=vx, vy=vy, yaw_rate=yaw_rate, duration=duration)
 
     def clip(self, name: str) -> CueMsg:
@@ -119,7 +121,7 @@ class Remote:
         return raw
 
     def hold(self, held: set[str], axes: dict[str, float], seconds: float) -> None:
-        """Send frames holding ``held`` inputs and ``axes`` for ``seconds``, then a released frame."""
+        """Frames holding ``held`` inputs and ``axes`` for ``seconds``, then a released one."""
         end = time.monotonic() + seconds
         while True:
             self.input(_frame(time.monotonic() - self._t0, held, axes))

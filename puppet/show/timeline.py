@@ -111,7 +111,8 @@ class ShowTimeline(InputSource):
         held = self.held(t)
         buttons = frozenset(n for n in held if n in BUTTONS or n.startswith(KEY_PREFIX))
         paddles = frozenset(n for n in held if n in PADDLES)
-        touches = tuple(quadrant_touch(n) for n in sorted(held) if n.startswith("pad") and n not in PADDLES)
+        touches = tuple(quadrant_touch(n) for n in sorted(held)
+                        if n.startswith("pad") and n not in PADDLES)
         return InputFrame(t=t, axes=self.axes(t), buttons=buttons, paddles=paddles,
                           touches=touches, source=self.source)
 
