@@ -174,7 +174,7 @@ class PolicyMetadata:
         _need(path, "joints", raw["joints"], list)
         duration = raw["duration"]
         if kind == "episodic":
-            if not isinstance(duration, (int, float)) or isinstance(duration, bool) or not duration > 0:
+            if not _finite_numbers([duration], 1) or not duration > 0:
                 raise PolicyFileError(path, PREFIX + "duration",
                                       f"an episodic policy needs a duration > 0 s, got {duration!r}")
             duration = float(duration)
@@ -182,8 +182,8 @@ class PolicyMetadata:
         if kind == "periodic":
             try:
                 walk = WalkTiming.from_metadata(raw["walk"])
-            except (ValueError, TypeError) as e:
-                raise PolicyFileError(path, PREFIX + "walk", str(e)) from None
+            except (ValueError, TypeError, KeyError, OverflowError) as e:
+                raise PolicyFileError(path, PREFIX + "walk", str(e) or type(e).__name__) from None
         return cls(kind=kind, name=raw["name"], observation=raw["observation"],
                    command=raw["command"], phase=raw["phase"], action=raw["action"],
                    joints=tuple(raw["joints"]), rates=raw["rates"], duration=duration,
@@ -200,9 +200,9 @@ class PolicyMetadata:
                                   f"from the robot's {list(robot.joint_names)}")
         expected = ObservationLayout.for_kind(self.kind, robot).to_metadata()
         if self.observation != json.loads(json.dumps(expected)):
-            size = sum(n for _, n in self.observation.get("blocks", []))
+            blocks = self.observation.get("blocks")
             raise PolicyFileError(path, PREFIX + "observation",
-                                  f"layout {self.observation.get('blocks')} (size {size}) differs "
+                                  f"layout {blocks} (size {_layout_size(blocks)}) differs "
                                   f"from this runtime's {expected['blocks']} (size "
                                   f"{ObservationLayout.for_kind(self.kind, robot).size})")
         if self.phase != phase_metadata(self.kind):
@@ -210,12 +210,12 @@ class PolicyMetadata:
                                   f"{self.phase} differs from this runtime's {phase_metadata(self.kind)}")
         for key, ours in (("scale", robot.action_scale), ("nominal", robot.nominal)):
             theirs = self.action.get(key)
-            if not isinstance(theirs, list) or len(theirs) != robot.num_joints or not np.allclose(
+            if not _finite_numbers(theirs, robot.num_joints) or not np.allclose(
                     theirs, ours, rtol=0, atol=1e-9):
                 raise PolicyFileError(path, PREFIX + "action", f"{key} {theirs} differs from the "
                                       f"robot's {ours.tolist()}")
         clip = self.action.get("clip")
-        if not isinstance(clip, (int, float)) or not clip > 0 or not math.isfinite(clip):
+        if not _finite_numbers([clip], 1) or not clip > 0:
             raise PolicyFileError(path, PREFIX + "action", f"clip must be a number > 0, got {clip!r}")
         ours = {"policy_hz": POLICY_RATE_HZ, "lowlevel_hz": LOWLEVEL_RATE_HZ,
                 "filter_cutoff_hz": FILTER_CUTOFF_HZ}
@@ -238,8 +238,7 @@ class PolicyMetadata:
         n = len(ctype.names())
         for part in ("lower", "upper", "default"):
             v = c.get(part)
-            if not (isinstance(v, list) and len(v) == n and all(
-                    isinstance(x, (int, float)) and math.isfinite(x) for x in v)):
+            if not _finite_numbers(v, n):
                 raise PolicyFileError(path, key, f"{part} must be {n} finite numbers, got {v!r}")
         lo, hi, d = (np.array(c[p], dtype=float) for p in ("lower", "upper", "default"))
         if np.any(lo > hi) or np.any(d < lo) or np.any(d > hi):
@@ -271,6 +270,25 @@ def phase_metadata(kind: str) -> dict:
         n = phase_features.EPISODIC_BASES
         return {"features": "gaussian", "size": size, "bases": n, "sigma": 1.0 / n}
     return {"features": "none", "size": 0}
+
+
+def _finite_numbers(v: Any, n: int) -> bool:
+    """Whether ``v`` is a list of ``n`` finite numbers that fit a float (no bools)."""
+    if not isinstance(v, list) or len(v) != n:
+        return False
+    try:
+        return all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                   for x in v)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
+def _layout_size(blocks: Any) -> Any:
+    """The size of an observation layout's blocks as written, or "?" when malformed."""
+    try:
+        return sum(int(n) for _, n in blocks)
+    except (TypeError, ValueError, OverflowError):
+        return "?"
 
 
 def _need(path: str, name: str, value: Any, typ: type) -> None:
