@@ -39,6 +39,30 @@ def scenario(engine: AnimationEngine, mode: str, axes: dict[str, float], trigger
     return costs[batch:], batches[1:]  # skip warm-up
 
 
+CASES = (
+    ("stand, idle (background only)", "stand", {}, None),
+    ("stand, sticks + triggered clips", "stand",
+     {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}, "paddle1"),
+    ("walk, sticks + triggered clips", "walk",
+     {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}, "paddle2"),
+)
+
+
+def measure(quick: bool = False) -> list:
+    """Engine tick median and p99 per scenario (for bench/run.py); target median < 50 us."""
+    from metric import Metric
+
+    engine = AnimationEngine(load_mapping("steamdeck"), ClipLibrary.load())
+    out = []
+    for name, mode, axes, trigger in CASES:
+        costs, batches = scenario(engine, mode, axes, trigger, 1000 if quick else 5000)
+        us = sorted(c * 1e6 for c in costs)
+        out += [Metric(f"engine tick p50, {name}", statistics.median(us), "us", target=50.0),
+                Metric(f"engine tick p99, {name}", us[int(0.99 * (len(us) - 1))], "us",
+                       note=f"best 50-tick mean {min(batches) * 1e6:.1f} us")]
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ticks", type=int, default=5000)

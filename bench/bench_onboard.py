@@ -98,6 +98,39 @@ def time_loop(backend, folder: Path, mode: str, ticks: int, feet: FeetKinematics
     return elapsed / ticks
 
 
+def measure(quick: bool = False) -> list:
+    """Onboard tick without physics (% of 20 ms), twin real-time factor with each policy and
+    onnxruntime inference per policy (for bench/run.py)."""
+    from metric import Metric
+
+    torch.set_num_threads(1)
+    ticks = 200 if quick else 1000
+    feet = FeetKinematics()
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        make_policies(folder)
+        for policy in PolicyLibrary.load(folder).policies.values():
+            obs = np.zeros(policy.layout.size, dtype=np.float32)
+            for _ in range(20):
+                policy.act(obs)
+            start = time.perf_counter()
+            for _ in range(ticks):
+                policy.act(obs)
+            out.append(Metric(f"onnx inference, {policy.metadata.name} (3 x 256 ELU)",
+                              (time.perf_counter() - start) / ticks * 1e6, "us"))
+        for mode in ("stand", "walk"):
+            t = time_loop(FixedBackend(), folder, mode, ticks, feet)
+            out.append(Metric(f"onboard tick without physics, {mode}", 100 * t / 0.02, "% of 20 ms",
+                              target=2.0, note=f"{t * 1e3:.3f} ms"))
+        for mode in ("stand", "walk"):
+            twin = MujocoTwin(load_model(fixed_base=True), seed=0)
+            t = time_loop(twin, folder, mode, ticks, feet)
+            out.append(Metric(f"twin real-time factor with the {mode} policy", 0.02 / t, "x",
+                              target=10.0, better="higher", note="headless, fixed base"))
+    return out
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ticks", type=int, default=1000)

@@ -20,6 +20,20 @@ from puppet.show.format import load_show
 from puppet.show.player import play
 
 
+def measure(quick: bool = False) -> list:
+    """`puppet play` speed on the demo show, simulated seconds per wall second (bench/run.py)."""
+    from metric import Metric
+
+    logging.basicConfig(level=logging.ERROR)
+    show = load_show("demo")
+    with tempfile.TemporaryDirectory() as tmp:
+        report = play(show, telemetry=Path(tmp) / "t.jsonl")
+    return [Metric("play speed, demo show (headless, telemetry on)", report["speed_sim_per_wall"],
+                   "x real time", better="higher",
+                   note=f"{report['duration_s']:.0f} s show in {report['wall_s']:.1f} s; "
+                        f"policies: {', '.join(report['policies']['available']) or 'none'}")]
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("show", nargs="?", default="demo")

@@ -25,13 +25,9 @@ from puppet.control.commands import StandCommand, WalkCommand
 from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, open_session
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--count", type=int, default=2000)
-    p.add_argument("--rate", type=float, default=200.0, help="commands per second")
-    p.add_argument("--port", type=int, default=17999)
-    args = p.parse_args()
-
+def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
+    """Send ``args.count`` commands at ``args.rate`` Hz to an echo process on ``args.port``;
+    return the echo's summary and the operator-side put() costs (s)."""
     secret = "bench-transport-secret-0000"
     endpoint = f"tcp/127.0.0.1:{args.port}"
     env = {**os.environ, "PUPPET_SECRET": secret}
@@ -62,6 +58,30 @@ def main() -> None:
     out, _ = echo.communicate(timeout=10)
     summary = json.loads(out.strip().splitlines()[-1])
     link.close(session=True)
+    return summary, np.array(put_cost)
+
+
+def measure(quick: bool = False) -> list:
+    """Command latency p50 / p99 / max and put() cost (for bench/run.py); target p99 < 1 ms."""
+    from metric import Metric
+
+    args = argparse.Namespace(count=500 if quick else 2000, rate=200.0, port=17998)
+    summary, cost = run(args)
+    lat = summary.get("latency_ms", {})
+    note = f"{lat.get('n', 0)} of {args.count} received at {args.rate:.0f} Hz, two processes"
+    return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", note=note),
+            Metric("command latency p99 operator -> onboard", lat["p99"], "ms", target=1.0),
+            Metric("command latency max operator -> onboard", lat["max"], "ms"),
+            Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us")]
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--count", type=int, default=2000)
+    p.add_argument("--rate", type=float, default=200.0, help="commands per second")
+    p.add_argument("--port", type=int, default=17999)
+    args = p.parse_args()
+    summary, put_cost = run(args)
 
     lat = summary.get("latency_ms", {})
     cost = np.array(put_cost) * 1e6

@@ -61,6 +61,19 @@ def lowlevel_tick_us(ticks: int = 2000) -> float:
     return (time.perf_counter() - start) / ticks * 1e6
 
 
+def measure(quick: bool = False) -> list:
+    """Twin real-time factor against physics alone, and the low-level tick (for bench/run.py)."""
+    from metric import Metric
+
+    seconds = 3.0 if quick else 10.0
+    phys, full = physics_only_rtf(seconds), twin_rtf(seconds)
+    tick = lowlevel_tick_us()
+    return [Metric("twin real-time factor, actuator model + low-level path (no policy)", full, "x",
+                   baseline=phys, baseline_name="physics only", better="higher"),
+            Metric("low-level 50 Hz tick without physics (12 substeps)", tick, "us",
+                   note=f"{tick / 20000 * 100:.2f} % of 20 ms")]
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seconds", type=float, default=10.0)
