@@ -20,6 +20,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "check": ("puppet.show.check", "validate show files, animation clips and button maps"),
     "play": ("puppet.show.player", "play a show on the twin, headless and faster than real time"),
     "remote": ("puppet.show.remote", "send operator inputs and cues to a running robot over Zenoh"),
+    "soak": ("puppet.reliability.soak", "hours of random puppeteering on the twin with disturbances: falls, tracking, memory"),
 }
 
 

@@ -1,0 +1,182 @@
+"""The soak (puppet/reliability/soak.py) and its random puppeteer: a short soak on the real twin
+with the paper's disturbances, its report, determinism, valid inputs, clamp counting, the CLI.
+The one-hour soak is marked slow."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from puppet.cli import main
+from puppet.input.frame import AXES, BUTTONS, PADDLES
+from puppet.input.mapping import TOUCH_INPUTS, load_mapping
+from puppet.operator.outbox import ROBOT_ON
+from puppet.policy import PolicyLibrary
+from puppet.reliability.puppeteer import RandomPuppeteer
+from puppet.reliability.soak import ClampCounter, soak
+from test_policy import make_policy
+
+DT = 0.02
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory):
+    d = tmp_path_factory.mktemp("soak_policies")
+    make_policy(d, "perpetual", seed=1)
+    make_policy(d, "periodic", seed=2)
+    make_policy(d, "episodic", "wave", seed=3, duration=2.0)
+    return d
+
+
+@pytest.fixture(scope="module")
+def short(policies):
+    """Two simulated minutes with every disturbance category on."""
+    lines: list[str] = []
+    report = soak(2 / 60, seed=5, policies=PolicyLibrary.load(policies), progress=lines.append,
+                  progress_every_s=30.0, memory_every_s=10.0)
+    return report, lines
+
+
+def test_short_soak_accounts_for_every_tick(short):
+    report, lines = short
+    assert report["ticks"] == 6000 and report["disturbances"] == ["short_small", "long_small",
+                                                                   "short_large"]
+    assert sum(report["time_per_policy_s"].values()) == pytest.approx(120.0, abs=1e-6)
+    assert report["speed_sim_per_wall"] > 0 and report["wall_s"] > 0
+    assert sum(1 for line in lines if "min  " in line and "real time" in line) == 3
+    assert not report["target_met"]  # two minutes are not the hour, whatever happened
+
+
+def test_short_soak_puppeteers_everything_and_the_robot_acts(short):
+    report, _ = short
+    acts = report["activities"]
+    assert acts.get("robot_on", 0) >= 1
+    assert sum(acts.get(a, 0) for a in ("sweep", "clip", "walk", "episodic", "motion_stop",
+                                        "other")) >= 5
+    assert report["time_per_policy_s"].get("stand", 0) > 0
+    for policy, err in report["tracking_error_rad"].items():
+        assert err["ticks"] > 0 and 0 <= err["all_rms"] <= err["all_rms_max"]
+    assert report["command_clamps"]["ticks_with_policy_command"] > 0
+    assert report["policies"]["available"] == ["episodic:wave", "stand", "walk"]
+
+
+def test_falls_are_counted_and_the_robot_is_picked_up(short):
+    report, _ = short
+    falls = report["falls"]
+    # The generated test policies cannot balance: they fall, and each fall is followed by a
+    # restart (startup), so the soak goes on to the end.
+    assert falls, "the tiny test policies are expected to fall"
+    assert all({"t_s", "policy", "activity"} <= set(f) for f in falls)
+    assert [f["t_s"] for f in falls] == sorted(f["t_s"] for f in falls)
+    assert report["falls_per_hour"] == pytest.approx(len(falls) / (120 / 3600), rel=1e-3)
+    assert report["time_per_policy_s"]["fall"] >= 2.0 * (len(falls) - 1)
+    assert "fall" in report["faults_seen"]
+    assert falls[-1]["t_s"] < 120.0
+
+
+def test_memory_is_sampled(short):
+    mem = short[0]["memory"]
+    assert len(mem["samples"]) >= 12 and all(s["rss_mb"] > 0 for s in mem["samples"])
+    assert "rss_mb_growth" in mem and "rss_mb_growth_per_hour" in mem
+
+
+def test_a_seed_repeats_the_same_soak(policies):
+    runs = [soak(20 / 3600, seed=9, policies=PolicyLibrary.load(policies)) for _ in range(2)]
+    for key in ("falls", "time_per_policy_s", "activities", "command_clamps",
+                "tracking_error_rad"):
+        assert runs[0][key] == runs[1][key], key
+
+
+def test_puppeteer_uses_only_the_maps_inputs_in_range():
+    mapping = load_mapping("steamdeck")
+    bound = {b.input for b in mapping.bindings}
+    for a in mapping.axes:
+        bound |= {x for x in (a.input, a.positive, a.negative) if x}
+    p = RandomPuppeteer(mapping, np.random.default_rng(0))
+    policy, pressed_on, seen = "startup", 0, Counter()
+    for k in range(int(20 * 60 / DT)):  # twenty minutes, with a crude robot that obeys
+        frame, buttons = p.step(k * DT, policy)
+        used = set(frame.buttons) | set(frame.paddles) | set(frame.axes)
+        used |= {f"pad{tc.pad}_{tc.quadrant()}" for tc in frame.touches}
+        assert used <= bound, used - bound
+        assert set(frame.buttons) <= set(BUTTONS) and set(frame.paddles) <= set(PADDLES)
+        assert all(name in AXES and -1 <= v <= 1 for name, v in frame.axes.items())
+        assert all(f"pad{tc.pad}_{tc.quadrant()}" in TOUCH_INPUTS for tc in frame.touches)
+        assert set(buttons) <= {ROBOT_ON}
+        if ROBOT_ON in buttons:
+            pressed_on += 1
+            policy = "stand"
+        elif "start" in frame.buttons:  # the map's motion stop
+            policy = "motion_stop"
+        seen[p.activity] += 1
+    assert pressed_on >= 2  # at startup and after motion stops
+    assert {"sweep", "clip", "walk", "episodic", "motion_stop", "other", "robot_on"} <= set(seen)
+
+
+def test_puppeteer_abandons_an_activity_when_the_robot_stops():
+    p = RandomPuppeteer(load_mapping("steamdeck"), np.random.default_rng(1),
+                        weights={"walk": 1.0})
+    _, buttons = p.step(0.0, "startup")
+    assert buttons == (ROBOT_ON,)
+    t = DT
+    while p.activity != "walk":
+        p.step(t, "stand")
+        t += DT
+    _, buttons = p.step(t + DT, "fall")
+    assert p.activity == "robot_on" and buttons == (ROBOT_ON,)
+
+
+def test_clamp_counter_counts_commands_outside_the_trained_ranges(policies):
+    from puppet.clock import SimClock
+    from puppet.control.kinematics import FeetKinematics
+    from puppet.model import load_model
+    from puppet.onboard.loop import OnboardLoop
+    from puppet.onboard.ports import LocalPort
+    from puppet.onboard.twin import MujocoTwin
+    from puppet.transport.messages import PolicyMsg
+
+    clock = SimClock()
+    port = LocalPort(clock)
+    loop = OnboardLoop(MujocoTwin(load_model(fixed_base=True)), PolicyLibrary.load(policies),
+                       port, clock, feet=FeetKinematics())
+    counter = ClampCounter()
+    counter.observe(loop)
+    assert counter.ticks == 0  # frozen at startup: no policy command
+    port.send(PolicyMsg(resume=True))
+    loop.tick()
+    counter.observe(loop)
+    assert counter.ticks == 1 and counter.clamped_ticks == 0
+    lo, hi, _ = loop.library.get("stand").metadata.command_bounds()
+    loop.switcher.stand_command = np.where(np.arange(lo.size) == 0, hi + 1.0, lo)
+    loop.switcher.stand_command[-1] = np.nan
+    counter.observe(loop)
+    res = counter.result()
+    assert res["clamped_ticks"] == 1 and len(res["by_field"]) == 2
+    assert all(k.startswith("perpetual.") for k in res["by_field"])
+
+
+def test_cli_writes_the_report(policies, tmp_path, capsys):
+    rc = main(["soak", "--sim-hours", "0.002", "--policies", str(policies), "--out",
+               str(tmp_path), "--seed", "2", "--progress-every", "0.05"])
+    assert rc == 0
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["ticks"] == 360 and report["seed"] == 2
+    out = capsys.readouterr().out
+    assert "soak: 0.002 simulated hours" in out and "done:" in out
+    assert main(["soak", "--sim-hours", "0", "--policies", str(policies), "--out",
+                 str(tmp_path)]) == 2
+
+
+@pytest.mark.slow
+def test_one_simulated_hour(policies):
+    """The issue's soak length, with whatever policies/ holds (tiny ones when it is empty)."""
+    lib = PolicyLibrary.load()
+    if "stand" not in lib:
+        lib = PolicyLibrary.load(policies)
+    report = soak(1.0, seed=0, policies=lib)
+    assert report["ticks"] == 180000
+    assert sum(report["time_per_policy_s"].values()) == pytest.approx(3600.0, abs=1e-3)
+    assert report["memory"]["rss_mb_growth"] < 100.0
