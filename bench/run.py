@@ -91,7 +91,8 @@ def run_script(path: Path, quick: bool, limit_s: float) -> ScriptResult:
         cmd.append("--quick")
     if not measured:
         cmd = [sys.executable, str(path)]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
+    env = {**os.environ,
+           "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
     start = time.monotonic()
     try:
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=limit_s,
@@ -166,7 +167,8 @@ def metric_row(m: dict, script: str) -> str:
 def report(results: list[ScriptResult], machine: dict[str, str], quick: bool) -> str:
     rows = [metric_row(m, r.script) for r in results for m in r.metrics]
     names = [m["name"].lower() for r in results for m in r.metrics]
-    missing = [what for what, prefix in REQUIRED if not any(n.startswith(prefix) for n in names)]
+    missing = [what for what, prefix in REQUIRED
+               if not any(n.startswith(prefix.lower()) for n in names)]
     out = [
         "# Benchmarks",
         "",

@@ -114,7 +114,7 @@ def dump(doc: Any) -> str:
 
 
 def assert_names_file_field_reason(error: Exception, path: Any) -> None:
-    """A loader's error reads ``<file>: <field>: <reason>`` (line numbers allowed after the file)."""
+    """A loader's error reads ``<file>: <field>: <reason>`` (a line number may follow the file)."""
     message = str(error)
     assert message.startswith(str(path)), message
     rest = message[len(str(path)):]

@@ -22,7 +22,8 @@ from dataclasses import replace
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
-from test_fuzz_common import DEEP, FUZZ, FUZZ_FEW, HUGE_INT, deep_list, json_values, mutations, names
+from test_fuzz_common import (DEEP, FUZZ, FUZZ_FEW, HUGE_INT, deep_list, finite_json, json_values,
+                              mutations, names)
 
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
 from puppet.input.frame import AXES, BUTTONS, PADDLES, InputFrame, Touch
@@ -105,10 +106,6 @@ def frames(wide: bool = False) -> st.SearchStrategy[InputFrame]:
 def joint_arrays() -> st.SearchStrategy:
     return st.lists(finite, min_size=ROBOT.num_joints, max_size=ROBOT.num_joints).map(tuple)
 
-
-finite_json = st.recursive(st.none() | st.booleans() | st.integers(-2 ** 53, 2 ** 53) | finite | names,
-                           lambda c: st.lists(c, max_size=3) | st.dictionaries(names, c, max_size=3),
-                           max_leaves=8)
 
 state_msgs = st.builds(StateMsg, policy=names, phase=st.none() | st.floats(0, 1),
                        path_frame=st.tuples(finite, finite, finite), q=joint_arrays(),

@@ -161,7 +161,8 @@ def test_a_missing_file_and_a_folder_are_refused(tmp_path):
 def test_a_library_keeps_good_files_and_lists_refusals(tmp_path_factory, files, data):
     folder = tmp_path_factory.mktemp("library")
     (folder / "standing.onnx").write_bytes(files["perpetual"].read_bytes())
-    walk = with_props(files["periodic"], folder / "walking.onnx", data.draw(fuzzed_props("periodic")))
+    walk = with_props(files["periodic"], folder / "walking.onnx",
+                      data.draw(fuzzed_props("periodic")))
     library = PolicyLibrary.load(folder)
     assert "stand" in library
     if "walk" in library:

@@ -46,7 +46,10 @@ class Policy:
             self.session = _session(self.path)
         except Exception as e:  # onnxruntime raises its own exception types for bad files
             raise PolicyFileError(src, "file", f"onnxruntime cannot load it ({e})") from None
-        props = dict(self.session.get_modelmeta().custom_metadata_map)
+        try:
+            props = dict(self.session.get_modelmeta().custom_metadata_map)
+        except UnicodeDecodeError as e:  # a damaged file: metadata bytes that are not text
+            raise PolicyFileError(src, "file", f"metadata is not UTF-8 text ({e.reason})") from None
         self.metadata = PolicyMetadata.from_props(props, src)
         self.metadata.check_robot(src, robot)
         self.layout = self.metadata.layout
