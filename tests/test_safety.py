@@ -68,7 +68,7 @@ def test_startup_is_frozen_until_resume(policies):
     assert loop.safety.state == SafetyState.STARTUP
     assert port.states()[-1].policy == "startup"
     first = twin.written[0][0]
-    assert all(np.array_equal(sp, first) and g == 2.0 for sp, g in twin.written)
+    assert all(np.array_equal(sp, first) and g == SafetyConfig().frozen_gain for sp, g in twin.written)
     drive(loop, port, 1, resume=True)
     assert loop.safety.state == SafetyState.ACTIVE and loop.switcher.mode == "stand"
 
@@ -91,8 +91,8 @@ def test_motion_stop_forces_stand_then_freezes_with_high_gains(policies):
     n = len(twin.written)
     drive(loop, port, 20, mode="walk", walk=WalkCommand(vx=0.4))
     frozen = twin.written[n][0]
-    assert all(np.array_equal(sp, frozen) and g == 2.0 for sp, g in twin.written[n:])
-    np.testing.assert_allclose(twin.actuators.gain_scale, 2.0)
+    assert all(np.array_equal(sp, frozen) and g == SafetyConfig().frozen_gain for sp, g in twin.written[n:])
+    np.testing.assert_allclose(twin.actuators.gain_scale, SafetyConfig().frozen_gain)
     state = port.states()[-1]
     assert state.policy == "motion_stop" and "motion_stop" in state.faults
 
@@ -245,3 +245,14 @@ def test_no_policy_files_stays_safe(tmp_path):
     assert state.policy == "startup" and "no_policy:stand" in state.faults
     first = twin.written[0][0]
     assert all(np.array_equal(sp, first) for sp, _ in twin.written)
+
+
+def test_frozen_startup_holds_the_free_standing_twin_upright():
+    """Startup and motion stop freeze with high gains: stiff enough that the twin stands as a statue."""
+    twin = MujocoTwin(seed=0)
+    for _ in range(3 * 600):
+        twin.write_setpoints(ROBOT.nominal, SafetyConfig().frozen_gain)
+        twin.step()
+    state = twin.read_state()
+    assert not state.body_ground_contact
+    assert state.torso_pos[2] > 0.3

@@ -56,7 +56,7 @@ POLICY_STATES = (SafetyState.ACTIVE, SafetyState.LINK_LOSS, SafetyState.STOPPING
 class SafetyConfig:
     link_timeout_s: float = 0.25  # no valid operator message for this long: link loss
     stop_stand_s: float = 0.5  # motion stop: stand this long, then freeze
-    frozen_gain: float = 2.0  # gain scale (kP, kD) of frozen setpoints
+    frozen_gain: float = 6.0  # gain scale (kP, kD) of frozen setpoints: 6x holds the twin upright
     fall_gain: float = 0.3  # gain scale after a fall: compliant, not fighting the ground
     tilt_limit: float = 0.8  # rad, torso z axis from vertical that counts as a fall
     homing_speed: float = 0.25  # rad/s per joint towards the default pose
