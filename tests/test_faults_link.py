@@ -213,3 +213,39 @@ def test_state_telemetry_from_a_lossy_onboard_side():
         onboard.close(session=True)
     assert n == lossy.model.snapshot()["passed"]
     assert n == pytest.approx(150, abs=35)
+
+
+def _delivered_flags(button: str, flag: str, presses: int = 200) -> float:
+    """Fraction of screen presses whose one-shot flags all cross a link dropping 20 %."""
+    from puppet.animation.engine import AnimationEngine
+    from puppet.animation.library import ClipLibrary
+    from puppet.input.frame import InputFrame
+    from puppet.input.mapping import load_mapping
+    from puppet.operator.outbox import Outbox
+
+    engine = AnimationEngine(load_mapping("steamdeck"), ClipLibrary.load())
+    link = FaultModel(FaultSpec(drop=0.2, seed=1))
+    ok, t = 0, 0.0
+    for _ in range(presses):
+        outbox, got, wanted = Outbox(), set(), set()
+        for k in range(10):
+            out = engine.tick(InputFrame(t), t, "startup")
+            sent = outbox.step(out, (button,) if k == 0 else (), now=t, policy="motion_stop",
+                               q=tuple(ROBOT.nominal))
+            t += 0.02
+            msg = sent.policy
+            for f in flag.split("+"):
+                if getattr(msg, f):
+                    wanted.add(f)
+                    if not link.decide(t).dropped:
+                        got.add(f)
+        ok += wanted == got == set(flag.split("+"))
+    return ok / presses
+
+
+@pytest.mark.xfail(strict=True, reason="puppet/operator/outbox.py Outbox.step sends motion_stop, "
+                   "home and resume in one message each; a lossy link loses the request")
+@pytest.mark.parametrize("button,flags", [("robot_off", "motion_stop"),
+                                          ("robot_on", "home+resume")])
+def test_screen_requests_survive_a_lossy_link(button, flags):
+    assert _delivered_flags(button, flags) >= 0.99
