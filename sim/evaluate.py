@@ -1,0 +1,214 @@
+"""Evaluate the policies on the twin through the runtime's own code path.
+
+    python -m sim.evaluate                       # every policy in policies/, 200 trials each
+    python -m sim.evaluate --trials 20 --only standing walking --out out/eval
+
+Each trial is the onboard loop (puppet.onboard.loop.OnboardLoop: switcher,
+safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
+the paper's small disturbances on (short/small and long/small categories),
+commanded in-process the way the operator would:
+
+- standing: 60 s under random StandCommands over the full ranges, a new one every 1-4 s;
+- walking: 1 s standing, then 20 s of random WalkCommands over the full ranges (2-5 s each);
+- episodic <name>: 1 s standing, the motion, then 1 s standing again.
+
+A trial fails when the robot falls (torso or head on the ground, or the
+safety's tilt limit). Also measured: the mean absolute joint error against the
+reference (the paper's tracking table), and for walking the commanded versus
+measured path velocity. Writes results.json and a markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+log = logging.getLogger("sim.evaluate")
+REPO = Path(__file__).resolve().parents[1]
+PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance": 0.027, "jump": 0.043,
+             "tantrum": 0.032}
+TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95}  # episodic: 0.95
+DT = 0.02
+
+
+@dataclass
+class Trial:
+    task: str
+    seed: int
+    survived: bool
+    completed: bool
+    seconds: float
+    mae: float
+    velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
+
+
+def _loop(policies: Path, seed: int):
+    from puppet.clock import SimClock
+    from puppet.control.disturbance import SMALL
+    from puppet.onboard.loop import OnboardLoop
+    from puppet.onboard.ports import LocalPort
+    from puppet.onboard.twin import MujocoTwin
+    from puppet.policy.library import PolicyLibrary
+    from puppet.transport.messages import PolicyMsg
+
+    clock = SimClock()
+    port = LocalPort(clock)
+    twin = MujocoTwin(seed=seed, disturbances=SMALL)
+    loop = OnboardLoop(twin, PolicyLibrary.load(policies), port, clock)
+    port.send(PolicyMsg(resume=True))
+    loop.tick()
+    return loop, port, twin
+
+
+def _fallen(loop) -> bool:
+    from puppet.onboard.safety import SafetyState
+
+    return loop.safety.state == SafetyState.FALLEN
+
+
+def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial:
+    """One seeded trial of ``task`` ("standing", "walking" or an episodic motion id)."""
+    from puppet.control.commands import StandCommand, WalkCommand
+    from puppet.control.rotations import quat_from_yaw, rotate_inverse
+    from puppet.transport.messages import PolicyMsg
+
+    rng = np.random.default_rng(seed)
+    loop, port, twin = _loop(policies, seed)
+    errors: list[float] = []
+    vel_errors: list[float] = []
+    reference = _reference(task)
+    t, hold, stand, walk = 0.0, 0.0, StandCommand(), WalkCommand()
+    lead_in = 0.0 if task == "standing" else 1.0
+    duration = {"standing": 60.0, "walking": 21.0}.get(task)
+    started = finished = False
+    while True:
+        if duration is not None and t >= duration:
+            break
+        if t >= hold and t >= lead_in:
+            if task == "standing":
+                stand = StandCommand.from_array(rng.uniform(StandCommand.lower(), StandCommand.upper()))
+                hold = t + rng.uniform(1.0, 4.0)
+            elif task == "walking":
+                walk = WalkCommand.from_array(rng.uniform(WalkCommand.lower(), WalkCommand.upper()))
+                hold = t + rng.uniform(2.0, 5.0)
+        if task in ("standing", "walking"):
+            mode, motion = ("walk" if task == "walking" and t >= lead_in else "stand"), None
+        else:
+            mode, motion = ("episodic", task) if t >= lead_in and not started else ("stand", None)
+        port.send(PolicyMsg(mode=mode, motion=motion, stand=stand, walk=walk))
+        loop.tick()
+        t += DT
+        sw = loop.switcher
+        if task not in ("standing", "walking"):
+            started = started or sw.mode.startswith("episodic:")
+            if started and sw.mode == "stand" and not finished:
+                finished, duration = True, t + 1.0
+            if t > 30.0:  # never started or never ended
+                break
+        if _fallen(loop):
+            break
+        q_true = twin.true_joint_positions()
+        expected = reference(sw)
+        if expected is not None:
+            errors.append(float(np.mean(np.abs(q_true - expected))))
+        if task == "walking" and sw.mode == "walk":
+            # Torso velocity in path coordinates against the commanded path velocity.
+            v_path = rotate_inverse(quat_from_yaw(sw.path_frame[2]), twin.data.qvel[:3])[:2]
+            vel_errors.append(float(np.linalg.norm(v_path - walk.to_array()[4:6])))
+    survived = not _fallen(loop)
+    completed = survived and (task in ("standing", "walking") or finished)
+    loop.close()
+    return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
+                 float(np.mean(vel_errors)) if vel_errors else None)
+
+
+def _reference(task: str):
+    """A function switcher -> reference joint positions (J,) for the active mode, or None."""
+    from sim.reference.episodic import EpisodicMotion
+    from sim.reference.standing import StandingReference
+    from sim.reference.walking import WalkingReference
+
+    standing = StandingReference()
+    walking = WalkingReference() if task == "walking" else None
+    motion = EpisodicMotion.load(task) if task not in ("standing", "walking") else None
+
+    def expected(sw):
+        frame = sw.path_frame[None]
+        if sw.mode == "stand":
+            return standing.evaluate(frame, sw.stand_command[None]).q[0]
+        if sw.mode == "walk" and walking is not None:
+            return walking.evaluate(frame, np.array([sw.phase]), sw.walk_command[None])[0].q[0]
+        if sw.mode.startswith("episodic:") and motion is not None:
+            return motion.evaluate(frame, np.array([sw.phase])).q[0]
+        return None
+
+    return expected
+
+
+def evaluate(tasks: list[str], trials: int, workers: int, policies: Path) -> dict:
+    results: dict[str, dict] = {}
+    for task in tasks:
+        start = time.time()
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            runs = list(pool.map(run_trial, [task] * trials, range(trials), [policies] * trials))
+        survived = np.mean([r.survived for r in runs])
+        completed = np.mean([r.completed for r in runs])
+        mae = float(np.nanmean([r.mae for r in runs]))
+        vel = [r.velocity_error for r in runs if r.velocity_error is not None]
+        target = TARGET_SURVIVAL.get(task, 0.95)
+        results[task] = {
+            "trials": trials, "survival": float(survived), "completed": float(completed),
+            "target": target, "passed": bool(completed >= target), "mae_rad": mae,
+            "paper_mae_rad": PAPER_MAE.get(task), "mean_velocity_error": float(np.mean(vel)) if vel else None,
+            "mean_seconds": float(np.mean([r.seconds for r in runs])), "wall_s": round(time.time() - start, 1),
+        }
+        log.info("%s: %d trials, completed %.1f %% (target %.0f %%), MAE %.3f rad, %.0f s wall",
+                 task, trials, 100 * completed, 100 * target, mae, time.time() - start)
+    return results
+
+
+def markdown(results: dict, note: str = "") -> str:
+    lines = ["| policy | trials | completed | target | MAE [rad] | paper MAE [rad] | velocity error [m/s] |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for task, r in results.items():
+        paper = f"{r['paper_mae_rad']:.3f}" if r["paper_mae_rad"] is not None else "-"
+        vel = f"{r['mean_velocity_error']:.3f}" if r["mean_velocity_error"] is not None else "-"
+        lines.append(f"| {task} | {r['trials']} | {100 * r['completed']:.1f} % | {100 * r['target']:.0f} % | "
+                     f"{r['mae_rad']:.3f} | {paper} | {vel} |")
+    return "\n".join(lines) + ("\n\n" + note if note else "") + "\n"
+
+
+def main(argv=None) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    p = argparse.ArgumentParser(prog="python -m sim.evaluate", description=__doc__.splitlines()[0])
+    p.add_argument("--policies", type=Path, default=REPO / "policies")
+    p.add_argument("--only", nargs="+", help="tasks to evaluate (default: every policy file's task)")
+    p.add_argument("--trials", type=int, default=200)
+    p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--out", type=Path, default=REPO / "out" / "evaluation")
+    a = p.parse_args(argv)
+    from puppet.policy.library import PolicyLibrary
+
+    library = PolicyLibrary.load(a.policies)
+    available = [{"stand": "standing", "walk": "walking"}.get(m, m.removeprefix("episodic:"))
+                 for m in library.modes]
+    tasks = a.only or available
+    missing = [t for t in tasks if t not in available]
+    if missing:
+        raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}")
+    results = evaluate(tasks, a.trials, a.workers, a.policies)
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "results.json").write_text(json.dumps(results, indent=2))
+    (a.out / "results.md").write_text(markdown(results))
+    print(markdown(results))
+
+
+if __name__ == "__main__":
+    main()
