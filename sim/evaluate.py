@@ -36,6 +36,7 @@ PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance
              "tantrum": 0.032}
 TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95}  # episodic: 0.95
 DT = 0.02
+MAE_EVERY = 5  # ticks between tracking-error samples (the standing reference costs ~10 ms per call)
 
 
 @dataclass
@@ -114,10 +115,9 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
                 break
         if _fallen(loop):
             break
-        q_true = twin.true_joint_positions()
-        expected = reference(sw)
+        expected = reference(sw) if loop.ticks % MAE_EVERY == 0 else None
         if expected is not None:
-            errors.append(float(np.mean(np.abs(q_true - expected))))
+            errors.append(float(np.mean(np.abs(twin.true_joint_positions() - expected))))
         if task == "walking" and sw.mode == "walk":
             # Torso velocity in path coordinates against the commanded path velocity.
             v_path = rotate_inverse(quat_from_yaw(sw.path_frame[2]), twin.data.qvel[:3])[:2]
