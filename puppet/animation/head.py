@@ -56,7 +56,7 @@ class HeadChain:
     """
 
     def __init__(self, model: mujoco.MjModel | None = None, robot: RobotDescription = ROBOT):
-        from sim.reference.kinematics import Kinematics
+        from puppet.control.robot_kinematics import Kinematics
 
         names = tuple(robot.joint_names[i] for i in robot.indices("neck"))
         if names != NECK_ORDER:

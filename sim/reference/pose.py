@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.reference.kinematics import Kinematics
+from puppet.control.robot_kinematics import Kinematics
 
 
 @dataclass

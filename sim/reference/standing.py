@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from puppet.control.commands import StandCommand
-from sim.reference.kinematics import Kinematics
+from puppet.control.robot_kinematics import Kinematics
 from sim.reference.pose import PoseSolver, PoseTargets
 from puppet.control.rotations import euler_zyx, matrix_to_quat, rot_axis
 from sim.reference.state import RefState

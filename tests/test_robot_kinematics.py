@@ -6,7 +6,7 @@ import pytest
 
 from puppet.model import ModelIndex
 from puppet.robot import ROBOT
-from sim.reference.kinematics import Kinematics
+from puppet.control.robot_kinematics import Kinematics
 from puppet.control.rotations import (euler_zyx, matrix_to_euler_zyx, matrix_to_quat,
                                    quat_to_matrix, rotation_exp, rotation_log, se2_compose,
                                    se2_exp)
