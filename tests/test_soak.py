@@ -125,7 +125,9 @@ def test_puppeteer_abandons_an_activity_when_the_robot_stops():
     while p.activity != "walk":
         p.step(t, "stand")
         t += DT
-    _, buttons = p.step(t + DT, "fall")
+    p.step(t + DT, "fall")
+    assert p.activity == "wait"  # lying down: hands off until picked up
+    _, buttons = p.step(t + 2.0, "startup")
     assert p.activity == "robot_on" and buttons == (ROBOT_ON,)
 
 

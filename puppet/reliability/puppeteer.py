@@ -22,7 +22,8 @@ episodic       an episodic motion's binding (trackpad quadrant), then hands off
 motion_stop    the motion-stop binding, a pause
 other          one of the remaining bindings (lamp, background, cancel, tuck,
                audio level, sound)
-robot_on       whenever telemetry shows startup, motion stop or a fall: the
+robot_on       whenever telemetry shows startup or motion stop (after a fall: once the
+               robot has been picked up and restarted): the
                screen's "robot on", then waiting for the stand policy (again after
                ROBOT_ON_WAIT_S, or at once when the state has changed meanwhile)
 =============  =================================================================
@@ -109,8 +110,10 @@ class RandomPuppeteer:
     def step(self, t: float, policy: str | None) -> tuple[InputFrame, tuple[str, ...]]:
         """The frame and screen buttons at ``t`` (s) with the reported ``policy`` (None: none)."""
         steps = self.plan.steps
-        if (policy is None or policy in FROZEN) and self.plan.name not in HANDS_OFF:
-            steps.clear()  # the robot stopped (or fell) under this activity: abandon it
+        frozen = policy is None or policy in FROZEN
+        if frozen and (self.plan.name not in HANDS_OFF or (
+                self.plan.name == "robot_on" and policy != self._last_robot_on[1])):
+            steps.clear()  # the robot stopped, fell or restarted under this activity: abandon it
         while steps and t >= steps[0].end and not (steps[0].wait_for_stand and policy != "stand"
                                                     and t < steps[0].end + ROBOT_ON_WAIT_S):
             steps.pop(0)
@@ -154,6 +157,8 @@ class RandomPuppeteer:
 
     # -- choosing what to do ------------------------------------------------------------------
     def _choose(self, t: float, policy: str | None) -> _Plan:
+        if policy == "fall":  # lying down: wait to be picked up (the soak resets the twin)
+            return _Plan("wait", [_Step(0.5)])
         if policy is None or policy in FROZEN:
             last_t, last_policy = self._last_robot_on
             if t - last_t >= ROBOT_ON_WAIT_S or policy != last_policy:
