@@ -33,11 +33,18 @@ def policies(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def short(policies):
-    """Two simulated minutes with every disturbance category on."""
+    """Two simulated minutes, every disturbance category on, the torso hung in the air (the
+    generated test policies cannot balance; hung, every activity gets its turn)."""
     lines: list[str] = []
-    report = soak(2 / 60, seed=5, policies=PolicyLibrary.load(policies), progress=lines.append,
-                  progress_every_s=30.0, memory_every_s=10.0)
+    report = soak(2 / 60, seed=5, policies=PolicyLibrary.load(policies), fixed_base=True,
+                  progress=lines.append, progress_every_s=30.0, memory_every_s=10.0)
     return report, lines
+
+
+@pytest.fixture(scope="module")
+def falling(policies):
+    """Forty simulated seconds standing on the ground, with the disturbances."""
+    return soak(40 / 3600, seed=5, policies=PolicyLibrary.load(policies))
 
 
 def test_short_soak_accounts_for_every_tick(short):
@@ -54,27 +61,28 @@ def test_short_soak_puppeteers_everything_and_the_robot_acts(short):
     report, _ = short
     acts = report["activities"]
     assert acts.get("robot_on", 0) >= 1
-    assert sum(acts.get(a, 0) for a in ("sweep", "clip", "walk", "episodic", "motion_stop",
-                                        "other")) >= 5
-    assert report["time_per_policy_s"].get("stand", 0) > 0
+    assert {"sweep", "clip", "walk", "motion_stop"} <= set(acts), acts
+    times = report["time_per_policy_s"]
+    assert times.get("stand", 0) > 30 and times.get("walk", 0) > 5, times
+    assert "motion_stop" in times and not report["falls"]
     for policy, err in report["tracking_error_rad"].items():
         assert err["ticks"] > 0 and 0 <= err["all_rms"] <= err["all_rms_max"]
-    assert report["command_clamps"]["ticks_with_policy_command"] > 0
+    assert report["command_clamps"]["ticks_with_policy_command"] > 1000
     assert report["policies"]["available"] == ["episodic:wave", "stand", "walk"]
 
 
-def test_falls_are_counted_and_the_robot_is_picked_up(short):
-    report, _ = short
+def test_falls_are_counted_and_the_robot_is_picked_up(falling):
+    report = falling
     falls = report["falls"]
     # The generated test policies cannot balance: they fall, and each fall is followed by a
-    # restart (startup), so the soak goes on to the end.
-    assert falls, "the tiny test policies are expected to fall"
+    # restart and "robot on", so the soak goes on to the end.
+    assert len(falls) >= 2, "the tiny test policies are expected to fall"
     assert all({"t_s", "policy", "activity"} <= set(f) for f in falls)
     assert [f["t_s"] for f in falls] == sorted(f["t_s"] for f in falls)
-    assert report["falls_per_hour"] == pytest.approx(len(falls) / (120 / 3600), rel=1e-3)
+    assert report["falls_per_hour"] == pytest.approx(len(falls) / (40 / 3600), rel=1e-3)
     assert report["time_per_policy_s"]["fall"] >= 2.0 * (len(falls) - 1)
+    assert report["activities"]["robot_on"] >= len(falls)
     assert "fall" in report["faults_seen"]
-    assert falls[-1]["t_s"] < 120.0
 
 
 def test_memory_is_sampled(short):

@@ -137,16 +137,18 @@ def _r(x: float | None) -> float | None:
 
 
 def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdeck",
-         disturbances: bool = True, progress: Callable[[str], None] | None = None,
+         disturbances: bool = True, fixed_base: bool = False, progress: Callable[[str], None] | None = None,
          progress_every_s: float = 60.0, memory_every_s: float = 60.0,
          trace_memory: bool = False) -> dict:
     """Run the soak for ``hours`` of simulated time; returns the report (module docstring).
 
-    ``policies``: a PolicyLibrary (default: policies/). ``progress`` gets one line every
+    ``policies``: a PolicyLibrary (default: policies/). ``fixed_base`` hangs the torso in
+    the air (a check of the harness: nothing can fall). ``progress`` gets one line every
     ``progress_every_s`` simulated seconds and one per fall.
     """
     from puppet.animation.engine import AnimationEngine
     from puppet.animation.library import ClipLibrary
+    from puppet.control.kinematics import FeetKinematics
     from puppet.input.mapping import load_mapping
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardLoop
@@ -159,14 +161,16 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     say = progress or (lambda line: None)
     library = policies if policies is not None else PolicyLibrary.load()
     button_map = load_mapping(mapping)
-    model = load_model()
+    model = load_model()  # the engine's and the feet's kinematics need the free base
+    feet = FeetKinematics(model)
     clock = SimClock()
     port = LocalPort(clock, keep=2)
     cats = ALL_DISTURBANCES if disturbances else ()
-    twin = MujocoTwin(model, seed=seed, disturbances=cats)
+    twin = MujocoTwin(load_model(fixed_base=True) if fixed_base else model, seed=seed,
+                      disturbances=cats)
 
     def new_loop() -> OnboardLoop:
-        return OnboardLoop(twin, library, port, clock)
+        return OnboardLoop(twin, library, port, clock, feet=feet)
 
     loop = new_loop()
     engine = AnimationEngine(button_map, ClipLibrary.load(), model=model)
@@ -224,7 +228,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     telemetry = builder.result()
     return {
         "sim_hours": round(sim / 3600.0, 4), "seed": seed, "mapping": button_map.name,
-        "disturbances": [c.name for c in cats], "wall_s": round(wall, 2),
+        "disturbances": [c.name for c in cats], "fixed_base": fixed_base, "wall_s": round(wall, 2),
         "speed_sim_per_wall": round(sim / max(wall, 1e-9), 2), "ticks": ticks,
         "policies": policy_summary(library),
         "target": TARGET,
@@ -254,6 +258,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--map", default="steamdeck", help="gamepad button map (default steamdeck)")
     p.add_argument("--no-disturbances", action="store_true",
                    help="switch the paper's disturbance table off")
+    p.add_argument("--fixed-base", action="store_true",
+                   help="hang the twin's torso in the air (checks the harness; nothing falls)")
     p.add_argument("--out", type=Path, default=Path("out") / "soak",
                    help="folder for report.json (default out/soak)")
     p.add_argument("--report", type=Path, help="report path (default OUT/report.json)")
@@ -274,7 +280,8 @@ def run(args: argparse.Namespace) -> int:
         f"{'off' if args.no_disturbances else 'on'}")
     try:
         report = soak(args.sim_hours, seed=args.seed, policies=library, mapping=args.map,
-                      disturbances=not args.no_disturbances, progress=say,
+                      disturbances=not args.no_disturbances, fixed_base=args.fixed_base,
+                      progress=say,
                       progress_every_s=60.0 * args.progress_every,
                       trace_memory=args.tracemalloc)
     except ValueError as e:
