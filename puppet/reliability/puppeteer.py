@@ -111,6 +111,8 @@ class RandomPuppeteer:
         """The frame and screen buttons at ``t`` (s) with the reported ``policy`` (None: none)."""
         steps = self.plan.steps
         frozen = policy is None or policy in FROZEN
+        if not frozen:
+            self._last_robot_on = (-math.inf, None)  # running again: the next stop gets a press
         if frozen and (self.plan.name not in HANDS_OFF or (
                 self.plan.name == "robot_on" and policy != self._last_robot_on[1])):
             steps.clear()  # the robot stopped, fell or restarted under this activity: abandon it
