@@ -50,6 +50,10 @@ class EnvConfig:
     max_orientation_error: float = 0.8  # rad
     init_joint_noise: float = 0.03  # rad, on reference state initialisation
     action_clip: float = 4.0
+    # The weighted reward sum is multiplied by the policy period, as legged_gym does: a
+    # uniform scale that leaves the optimal policy unchanged but keeps value targets small
+    # (about 0.4 per step instead of 20), which the critic learns far more easily.
+    reward_scale: float = DT
 
 
 class PuppetEnv:
@@ -201,7 +205,7 @@ class PuppetEnv:
         info = {"terms": terms, "fell": float(fell.mean()), "deviated": float(deviated.mean())}
         reset_ids = np.nonzero(done)[0]
         self.reset(reset_ids)
-        return self.observations(), reward, terminated, timeout, info
+        return self.observations(), reward * cfg.reward_scale, terminated, timeout, info
 
     def _sample_commands(self, n: int) -> np.ndarray:
         cmd = self.task.sample_commands(self.rng, n)
