@@ -13,17 +13,11 @@ from puppet.reliability.faults import (FAULTS_ENV, FaultModel, FaultSpec, FaultS
 from puppet.robot import ROBOT
 from puppet.transport import (HeartbeatMsg, Inbox, KeySpace, Link, PolicyMsg, SessionConfig,
                               StateMsg, open_session)
+from support import wait_for
 
 SECRET = b"lossy-link-test-secret-000123"
 
 
-def wait_for(cond, timeout=5.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 def test_spec_parses_every_field_and_names_bad_ones():
@@ -243,8 +237,6 @@ def _delivered_flags(button: str, flag: str, presses: int = 200) -> float:
     return ok / presses
 
 
-@pytest.mark.xfail(strict=True, reason="puppet/operator/outbox.py Outbox.step sends motion_stop, "
-                   "home and resume in one message each; a lossy link loses the request")
 @pytest.mark.parametrize("button,flags", [("robot_off", "motion_stop"),
                                           ("robot_on", "home+resume")])
 def test_screen_requests_survive_a_lossy_link(button, flags):

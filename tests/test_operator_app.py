@@ -14,7 +14,7 @@ import pytest
 from puppet.clock import SimClock
 from puppet.input.virtual_gamepad import VirtualGamepad
 from puppet.operator.app import DT, OperatorApp, OperatorConfig
-from puppet.operator.outbox import ROBOT_OFF, ROBOT_ON
+from puppet.operator.outbox import FLAG_HOLD_TICKS, ROBOT_OFF, ROBOT_ON
 from puppet.operator.status import LINK_LOST_S
 from puppet.robot import ROBOT
 from puppet.transport import (AudioMsg, Inbox, KeySpace, Link, PolicyMsg, SessionConfig, ShowMsg,
@@ -107,8 +107,15 @@ def test_robot_off_and_on_buttons_send_the_requests(running):
     app, peer = running
     assert not any(m.motion_stop for m in peer.of_type(PolicyMsg))
     _click(app.layout.buttons[ROBOT_OFF].center)
-    stop = wait_for(app, lambda: [m for m in peer.of_type(PolicyMsg) if m.motion_stop])
-    assert len(stop) == 1 and stop[0].mode == "stand"  # a one-shot request
+
+    def stops() -> list:
+        return [m for m in peer.of_type(PolicyMsg) if m.motion_stop]
+
+    wait_for(app, lambda: len(stops()) >= FLAG_HOLD_TICKS)
+    tick(app, 3)
+    time.sleep(0.05)
+    # One request, repeated for FLAG_HOLD_TICKS messages (a lossy link keeps it), then off.
+    assert len(stops()) == FLAG_HOLD_TICKS and all(m.mode == "stand" for m in stops())
     # Robot on, with the robot frozen away from the default pose: home first ...
     away = tuple(ROBOT.nominal + 0.3)
     peer.state(policy="motion_stop", q=away)
@@ -125,7 +132,7 @@ def test_robot_off_and_on_buttons_send_the_requests(running):
     pygame.event.post(pygame.event.Event(pygame.FINGERDOWN, x=off.centerx / 1280,
                                          y=off.centery / 800, touch_id=0, finger_id=0,
                                          pressure=1.0, dx=0.0, dy=0.0))
-    wait_for(app, lambda: len([m for m in peer.of_type(PolicyMsg) if m.motion_stop]) == 2)
+    wait_for(app, lambda: len(stops()) == 2 * FLAG_HOLD_TICKS)
 
 
 @pytest.mark.parametrize("running", [2], indirect=True)

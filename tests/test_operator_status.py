@@ -9,7 +9,8 @@ from puppet.control.commands import ShowCommand, StandCommand
 from puppet.input.frame import InputFrame
 from puppet.input.mapping import load_mapping
 from puppet.operator.layout import Layout
-from puppet.operator.outbox import HOMING_TIMEOUT_S, ROBOT_OFF, ROBOT_ON, Outbox
+from puppet.operator.outbox import (FLAG_HOLD_TICKS, HOMING_TIMEOUT_S, ROBOT_OFF, ROBOT_ON,
+                                    HeldFlag, Outbox)
 from puppet.operator.status import (LINK_LOST_S, TelemetryMonitor, build_status, link_status,
                                     reported_mode, temp_level)
 from puppet.operator.twin_view import TwinView, hull, project
@@ -122,10 +123,13 @@ def test_outbox_turns_requests_into_policy_messages():
     assert (sent.policy.mode, sent.policy.motion) == ("stand", None)
     sent = box.step(_tick(engine, 0.12, ["key_space"]))
     assert sent.policy.motion_stop and sent.policy.mode == "stand"
-    sent = box.step(_tick(engine, 0.14, mode="motion_stop"))
-    assert not sent.policy.motion_stop  # a one-shot flag
-    sent = box.step(_tick(engine, 0.16, ["key_h"], mode="motion_stop"))
-    assert sent.policy.home
+    # Repeated for FLAG_HOLD_TICKS messages in all (a lossy link keeps it), then off.
+    stops = [box.step(_tick(engine, 0.14 + 0.02 * k, mode="motion_stop")).policy.motion_stop
+             for k in range(FLAG_HOLD_TICKS)]
+    assert stops == [True] * (FLAG_HOLD_TICKS - 1) + [False]
+    homes = [box.step(_tick(engine, 0.30 + 0.02 * k, ["key_h"] if k == 0 else [],
+                            mode="motion_stop")).policy.home for k in range(FLAG_HOLD_TICKS + 2)]
+    assert homes == [True] * FLAG_HOLD_TICKS + [False, False]
 
 
 def test_outbox_screen_buttons_and_audio():
@@ -145,31 +149,58 @@ def test_robot_on_homes_then_resumes():
     engine = AnimationEngine(load_mapping("keyboard"), ClipLibrary.load())
     box = Outbox()
     away = ROBOT.nominal + 0.3
-    flags = []
-    for k, (policy, q) in enumerate([("fall", away), ("fall", away), ("motion_stop", away),
-                                     ("motion_stop", away), ("motion_stop", ROBOT.nominal + 0.01),
-                                     ("stand", ROBOT.nominal)]):
+    telemetry = [("fall", away)] * 2 + [("motion_stop", away)] * 2 + \
+        [("motion_stop", ROBOT.nominal + 0.01)] * 14 + [("stand", ROBOT.nominal)] * 4
+    home, resume = [], []
+    for k, (policy, q) in enumerate(telemetry):
         t = 0.02 * k
         msg = box.step(_tick(engine, t), (ROBOT_ON,) if k == 0 else (), now=t, policy=policy,
                        q=q).policy
-        flags.append((msg.home, msg.resume))
-    # fall: resume (-> motion stop); motion stop: home, wait until homed, resume once.
-    assert flags == [(False, True), (False, True), (True, False), (False, False), (False, True),
-                     (False, False)]
+        home.append(msg.home)
+        resume.append(msg.resume)
+    # fall: resume (-> motion stop); motion stop: home, wait until homed, resume once more.
+    # Each is a pulse of FLAG_HOLD_TICKS messages; the two resume pulses (the second asked for
+    # while the first was still held) are kept apart by as many low messages: two edges.
+    h, n = FLAG_HOLD_TICKS, len(telemetry)
+    assert home == [False] * 2 + [True] * h + [False] * (n - 2 - h)
+    assert resume == [True] * h + [False] * h + [True] * h + [False] * (n - 3 * h)
     # Already running a policy: "robot on" only asks to stand.
     msg = box.step(_tick(engine, 1.0), (ROBOT_ON,), now=1.0, policy="walk", q=away).policy
     assert (msg.home, msg.resume, msg.mode) == (False, False, "stand")
-    # Homing that never arrives resumes after the timeout; "robot off" cancels the sequence.
+    # Homing that never arrives resumes after the timeout.
     box.step(_tick(engine, 2.0), (ROBOT_ON,), now=2.0, policy="startup", q=away)
     late = box.step(_tick(engine, 2.0 + HOMING_TIMEOUT_S), now=2.0 + HOMING_TIMEOUT_S,
                     policy="startup", q=away).policy
     assert late.resume
-    blind = box.step(_tick(engine, 10.0), (ROBOT_ON,), now=10.0).policy  # no telemetry at all
+    blind = Outbox().step(_tick(engine, 10.0), (ROBOT_ON,), now=10.0).policy  # no telemetry
     assert blind.home and blind.resume
-    box.step(_tick(engine, 20.0), (ROBOT_ON,), now=20.0, policy="startup", q=away)
-    box.step(_tick(engine, 20.02), (ROBOT_OFF,), now=20.02, policy="startup", q=away)
-    msg = box.step(_tick(engine, 20.04), now=20.04, policy="startup", q=ROBOT.nominal).policy
-    assert not msg.resume and not msg.home
+    # "robot off" cancels the sequence: the home pulse stops, no resume follows, and nothing
+    # of it is sent after the stop either.
+    box = Outbox()
+    assert box.step(_tick(engine, 20.0), (ROBOT_ON,), now=20.0, policy="startup", q=away).policy.home
+    off = box.step(_tick(engine, 20.02), (ROBOT_OFF,), now=20.02, policy="startup", q=away).policy
+    assert off.motion_stop and not off.home and not off.resume
+    for k in range(3 * FLAG_HOLD_TICKS):
+        t = 20.04 + 0.02 * k
+        msg = box.step(_tick(engine, t), now=t, policy="startup", q=ROBOT.nominal).policy
+        assert not msg.resume and not msg.home
+        assert msg.motion_stop == (k < FLAG_HOLD_TICKS - 1)
+
+
+def test_held_flag_pulses():
+    flag = HeldFlag(3)
+    # One request: 3 high; a request held longer keeps it high while it lasts.
+    assert [flag.step(r) for r in [1, 0, 0, 0, 0, 0]] == [1, 1, 1, 0, 0, 0]
+    assert [flag.step(r) for r in [1, 1, 1, 1, 1, 0, 0]] == [1, 1, 1, 1, 1, 0, 0]
+    # A request in the low time waits for it to end; blocked: it waits for the block to end.
+    assert [flag.step(r) for r in [1, 0, 0, 0, 0, 0]] == [0, 1, 1, 1, 0, 0]
+    flag = HeldFlag(3)
+    assert [flag.step(r, blocked=b) for r, b in [(1, 1), (0, 1), (0, 0), (0, 0), (0, 0), (0, 0)]] \
+        == [0, 0, 1, 1, 1, 0]
+    flag.cancel()
+    assert [flag.step(False) for _ in range(5)] == [0] * 5
+    with pytest.raises(ValueError, match="ticks"):
+        HeldFlag(0)
 
 
 @pytest.fixture(scope="module")
