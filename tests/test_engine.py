@@ -1,6 +1,5 @@
 """The animation engine: blend weights, layers, joystick mappings, mode requests, determinism."""
 
-import math
 
 import mujoco
 import numpy as np
@@ -11,7 +10,6 @@ from puppet.animation.blend import T_ALPHA, T_BETA, Playback
 from puppet.animation.engine import AnimationEngine
 from puppet.animation.head import Configuration
 from puppet.animation.library import ClipLibrary
-from puppet.animation.modes import EPISODIC_MOTIONS
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.input.frame import InputFrame, Touch
 from puppet.input.mapping import load_mapping

@@ -16,17 +16,11 @@ from puppet.control.commands import WalkCommand
 from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, StateMsg, open_session
 from puppet.transport.codec import encode
 from test_policy import make_policy
+from support import wait_for
 
 SECRET = "onboard-process-secret-0042"
 
 
-def wait_for(cond, timeout=10.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import textwrap
@@ -16,6 +15,7 @@ import pytest
 from puppet.cli import main
 from puppet.show.format import load_show
 from puppet.show.player import ALL_MODES, play
+from support import free_port
 
 SHORT = """\
 format: puppet-show/1
@@ -93,10 +93,6 @@ def test_the_demo_show_plays_end_to_end(tmp_path):
     assert report["ticks"] == int(round(load_show("demo").duration * 50)) + 1
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def test_live_play_against_the_onboard_process_over_zenoh(tmp_path, short_show):

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -20,24 +19,14 @@ from puppet.show.cues import CueDriver
 from puppet.show.format import ClipCue, WalkCue
 from puppet.show.remote import Remote, RemoteSource
 from puppet.transport import KeySpace, SessionConfig, open_session
+from support import free_port, wait_for
 
 SECRET = "remote-test-secret-0123456789"
 ROBOT = "remote-test"
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
-def wait_for(cond, timeout: float = 8.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 @pytest.fixture

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import time
-from typing import Callable
 
 import pytest
 from puppet.control.commands import WalkCommand
@@ -15,17 +14,11 @@ from puppet.transport.codec import encode
 from puppet.transport.echo import state_message
 from puppet.transport.pairing import PairingError, load_secret, write_secret
 from puppet.transport.validate import Rejected
+from support import wait_for
 
 SECRET = b"pair-secret-for-tests-0001"
 
 
-def wait_for(cond: Callable[[], bool], timeout: float = 5.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 class Pair:

@@ -78,15 +78,9 @@ SHOW = {"left_antenna": -1.0, "right_antenna": 0.5, "left_eye_r": 1.0, "left_eye
 
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, open_session  # noqa: E402
 from puppet.transport.echo import state_message  # noqa: E402
+from support import wait_for
 
 
-def wait_for(cond, timeout: float = 5.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 def test_a_client_written_from_the_protocol_page():

@@ -14,17 +14,11 @@ import pytest
 from puppet.control.commands import WalkCommand
 from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, StateMsg, open_session
 from puppet.transport.codec import encode
+from support import wait_for
 
 SECRET = "process-test-secret-000111"
 
 
-def wait_for(cond, timeout: float = 8.0) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if cond():
-            return True
-        time.sleep(0.01)
-    return cond()
 
 
 class EchoProcess:
