@@ -111,11 +111,11 @@ def test_bad_walk_policy_leaves_the_robot_standing_with_the_fault_shown(good, tm
     assert status.policy == "stand" and "no_policy:walk" in status.faults
 
 
-@pytest.mark.xfail(strict=True, reason="puppet/onboard/loop.py OnboardLoop.__init__ puts no fault "
-                   "in telemetry for a refused file until its mode is requested")
 def test_a_refused_file_shows_in_telemetry_from_the_start(good, tmp_path):
     (tmp_path / "standing.onnx").write_bytes(good[0].read_bytes())
     (tmp_path / "walking.onnx").write_bytes(b"garbage")
     loop, port, _ = start(tmp_path)
     loop.tick()
-    assert any(f.startswith("policy_refused") for f in port.states()[-1].faults)
+    faults = port.states()[-1].faults
+    assert any(f.startswith("policy_refused") for f in faults)
+    assert "policy_refused:walking.onnx" in faults and "no_policy:walk" in faults

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from puppet.clock import Clock
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
@@ -64,10 +65,7 @@ class OnboardLoop:
         self.state: RobotState = backend.read_state()
         self.setpoints = self.state.q.copy()
         self.safety = Safety(self.config.safety, self.setpoints, has_stand="stand" in library)
-        if "stand" not in library:
-            log.error("%s: the robot stays frozen (motion stop) until one is installed",
-                      library.missing("stand"))
-            self.safety.faults.add("no_policy:stand")
+        self._library_faults()
         self.switcher.reset(self.state, self.setpoints)
         self.lowlevel.reset(self.setpoints[None])
         self.show = ShowCommand.default()
@@ -77,6 +75,21 @@ class OnboardLoop:
         self._resume_prev = False
         self._home_prev = False
         self._walk_until: float | None = None  # a timed walk cue ends here
+
+    def _library_faults(self) -> None:
+        """Faults of the policy files, in telemetry from the first tick: ``policy_refused:<file
+        name>`` for each file the library refused, ``no_policy:<mode>`` for stand and walk
+        without a usable policy (a walk request would be refused)."""
+        library, faults = self.library, self.safety.faults
+        for path in sorted(library.refused):
+            faults.add(f"policy_refused:{Path(path).name}")
+        if "stand" not in library:
+            log.error("%s: the robot stays frozen (motion stop) until one is installed",
+                      library.missing("stand"))
+            faults.add("no_policy:stand")
+        if "walk" not in library:
+            log.warning("%s: walk requests are refused", library.missing("walk"))
+            faults.add("no_policy:walk")
 
     # -- the tick ---------------------------------------------------------------------------
     def tick(self) -> None:
