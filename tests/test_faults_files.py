@@ -88,8 +88,6 @@ cues:
 """
 
 
-@pytest.mark.xfail(strict=True, reason="puppet/show/player.py play() reads the show once and "
-                   "says nothing when the file changes while it plays (expected: one warning)")
 def test_a_changed_show_file_is_reported(tmp_path, caplog):
     from puppet.policy import PolicyLibrary
     from puppet.show.player import play
@@ -102,5 +100,12 @@ def test_a_changed_show_file_is_reported(tmp_path, caplog):
             show.write_text(SHORT.replace("press: R4", "press: L4"))
 
     with caplog.at_level(logging.WARNING, logger="puppet.show.player"):
-        play(load_show(show), policies=PolicyLibrary(), on_tick=on_tick)
+        loaded = load_show(show)
+        report = play(loaded, policies=PolicyLibrary(), on_tick=on_tick)
     assert "changed" in caplog.text and str(show) in caplog.text
+    warnings = [r for r in caplog.records
+                if r.name == "puppet.show.player" and "changed" in r.getMessage()]
+    assert len(warnings) == 1  # once, although the file differs at every later look
+    assert 0.5 < report["show_file_changed_s"] <= 1.0  # seen at the next look (every 1 s)
+    # The validated show played to its end (the rewrite is not read).
+    assert report["ticks"] == int(round(loaded.duration / DT)) + 1

@@ -17,11 +17,18 @@ Zenoh instead (``puppet.show.live``).
 
 Without trained policies the onboard loop stays in its safe frozen state;
 the show still plays end to end and the report lists the missing policies.
+
+The show is read and validated once, before playback; a show file changed
+(or deleted) while it plays is never re-read (nothing is half applied):
+``ShowFileWatch`` looks at the file every ``SHOW_CHECK_EVERY_S`` simulated
+seconds and at the end, logs one warning the first time it differs, and the
+report gives when (``show_file_changed_s``).
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import logging
 import time
@@ -50,6 +57,7 @@ log = logging.getLogger(__name__)
 
 DT = 1.0 / POLICY_RATE_HZ
 PROGRESS_EVERY_S = 5.0  # simulated seconds between progress lines
+SHOW_CHECK_EVERY_S = 1.0  # simulated seconds between looks at the show file
 ALL_MODES = ("stand", "walk", *(f"episodic:{m}" for m in EPISODIC_MOTIONS))
 
 
@@ -67,6 +75,39 @@ class OperatorTick:
     def messages(self) -> tuple[Message, ...]:
         """Everything to send this tick: policy, show, audio (engine cues, then show cues)."""
         return (*self.sent.all(), *self.driver.audio)
+
+
+class ShowFileWatch:
+    """Notices, once, that the show file on disk is no longer the one that plays.
+
+    ``path``: the show's file; its content digest is taken now (at playback start). A path
+    that is not a readable file (a show built in memory) is not watched. Playback never
+    re-reads the file: the version validated at start plays to the end, and this only warns.
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        self._digest = self._read()
+        self.changed_at: float | None = None  # show time (s) of the first difference seen
+
+    def _read(self) -> str | None:
+        try:
+            return hashlib.sha256(self.path.read_bytes()).hexdigest()
+        except OSError:
+            return None
+
+    def check(self, t: float) -> bool:
+        """At show time ``t`` (s): True (and one warning) the first time the file differs."""
+        if self._digest is None or self.changed_at is not None:
+            return False
+        now = self._read()
+        if now == self._digest:
+            return False
+        self.changed_at = t
+        log.warning("show file %s changed while playing (%s, seen at t=%.2f s); playback goes on "
+                    "with the version validated at start; the next playback reads the new one",
+                    self.path, "gone or unreadable" if now is None else "new content", t)
+        return True
 
 
 class ShowOperator:
@@ -186,6 +227,8 @@ def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
         writer = VideoWriter(video, POLICY_RATE_HZ / every)
     log_file = open(telemetry, "w") if telemetry is not None else None
     ticks = int(round(show.duration / DT)) + 1
+    watch = ShowFileWatch(show.path)
+    check_every = max(1, int(round(SHOW_CHECK_EVERY_S / DT)))
     wall0 = time.perf_counter()
     next_progress = PROGRESS_EVERY_S
     try:
@@ -208,6 +251,8 @@ def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
                 log_file.write(json.dumps(telemetry_record(op, state)) + "\n")
             if writer is not None and k % every == 0:
                 writer.append(renderer.frame(twin.data))
+            if k % check_every == check_every - 1:
+                watch.check(t)
             if t >= next_progress:
                 next_progress += PROGRESS_EVERY_S
                 wall = time.perf_counter() - wall0
@@ -220,6 +265,7 @@ def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
             writer.close()
             renderer.close()
         loop.close()
+    watch.check((ticks - 1) * DT)
     wall = time.perf_counter() - wall0
     sim = ticks * DT
     report = {
@@ -227,6 +273,7 @@ def play(show: Show, *, policies=None, seed: int = 0, video: Path | None = None,
         "duration_s": round(sim, 3), "wall_s": round(wall, 3),
         "speed_sim_per_wall": round(sim / max(wall, 1e-9), 2), "ticks": ticks,
         "policies": policy_summary(library),
+        "show_file_changed_s": watch.changed_at,
         **builder.result(),
         "ignored_actions": ignored.result(),
         "in_process_transport": "LocalPort: command latencies are in simulated time; "
