@@ -150,7 +150,9 @@ class Trainer:
         torch.save(state, tmp)
         tmp.replace(self.checkpoint_path)  # never leave a half-written checkpoint
 
-    def load(self) -> bool:
+    def load(self, reset_critic: bool = False) -> bool:
+        """Resume from the checkpoint; ``reset_critic`` keeps the actor but starts a fresh critic
+        and optimiser (after a change of reward scale the old value function is useless)."""
         if not self.checkpoint_path.is_file():
             return False
         state = torch.load(self.checkpoint_path, weights_only=False)
@@ -159,7 +161,9 @@ class Trainer:
             if key in saved and tuple(np.atleast_1d(saved[key])) != tuple(np.atleast_1d(getattr(self.cfg, key))):
                 raise SystemExit(f"{self.checkpoint_path}: saved {key}={saved[key]!r} does not match "
                                  f"{getattr(self.cfg, key)!r}; use --fresh or another --checkpoint-dir")
-        self.alg.load(state, None, True)
+        load_cfg = {"actor": True, "critic": not reset_critic, "optimizer": not reset_critic,
+                    "iteration": True, "rnd": False}
+        self.alg.load(state, load_cfg, True)
         self.iteration = state["iteration"]
         self.samples = state["samples"]
         self.wall_seconds = state["wall_seconds"]
@@ -241,7 +245,7 @@ class Trainer:
                      self.iteration, self.samples / 1e6, self.wall_seconds / 3600)
 
 
-def parse_args(argv=None) -> tuple[TrainConfig, bool]:
+def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     d = TrainConfig()
     p = argparse.ArgumentParser(prog="python -m sim.train", description=__doc__.splitlines()[0])
     p.add_argument("task", help="standing, walking, or an episodic motion id")
@@ -256,18 +260,20 @@ def parse_args(argv=None) -> tuple[TrainConfig, bool]:
     p.add_argument("--threads", type=int, default=d.num_threads, dest="num_threads")
     p.add_argument("--checkpoint-dir", default="", help="default runs/<task>")
     p.add_argument("--fresh", action="store_true", help="do not resume from an existing checkpoint")
+    p.add_argument("--reset-critic", action="store_true",
+                   help="resume the actor only: fresh critic and optimiser (after a reward change)")
     a = p.parse_args(argv)
-    fresh = a.fresh
-    del a.fresh
+    flags = {"fresh": a.fresh, "reset_critic": a.reset_critic}
+    del a.fresh, a.reset_critic
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
-    return cfg, fresh
+    return cfg, flags
 
 
 def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
-    cfg, fresh = parse_args(argv)
+    cfg, flags = parse_args(argv)
     trainer = Trainer(cfg)
-    if not fresh and trainer.load():
+    if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"]):
         log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
                  trainer.samples / 1e6)
     trainer.train()

@@ -62,6 +62,8 @@ def test_reset_starts_on_the_reference_with_feet_on_the_ground():
 
 def test_training_smoke_run_raises_the_reward(tmp_path):
     """A few PPO iterations on a small standing batch: the mean step reward goes up."""
+    import torch
+
     from sim.train import TrainConfig, Trainer
 
     cfg = TrainConfig(task="standing", num_envs=64, steps_per_env=16, hidden=(64, 64), iterations=14,
@@ -74,8 +76,18 @@ def test_training_smoke_run_raises_the_reward(tmp_path):
     # Resumable: a new trainer continues from the checkpoint.
     again = Trainer(cfg)
     assert again.load() and again.iteration == 14 and again.samples == 14 * 64 * 16
-    trainer.env.close()
-    again.env.close()
+    saved = trainer.alg.save()
+    for name, value in again.alg.save()["critic_state_dict"].items():
+        assert torch.equal(value, saved["critic_state_dict"][name])
+    # After a reward change: the actor resumes, the critic starts afresh.
+    fresh_critic = Trainer(cfg)
+    assert fresh_critic.load(reset_critic=True)
+    state = fresh_critic.alg.save()
+    for name, value in state["actor_state_dict"].items():
+        assert torch.equal(value, saved["actor_state_dict"][name])
+    assert any(not torch.equal(v, saved["critic_state_dict"][k]) for k, v in state["critic_state_dict"].items())
+    for t in (trainer, again, fresh_critic):
+        t.env.close()
 
 
 @pytest.mark.parametrize("name", ["walking", "happy_dance", "excited", "jump", "tantrum", "wave", "spin",
