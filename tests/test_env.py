@@ -104,3 +104,16 @@ def test_every_task_resets_and_steps_without_nan(name):
     if env.task.kind == "episodic":
         assert np.all((env.phase >= 0) & (env.phase <= 1))
     env.close()
+
+
+def test_training_and_runtime_advance_the_walk_phase_with_the_same_table():
+    """The walking task's phase rate is the table the exported policy file carries."""
+    from sim.envs.tasks import WalkTask
+    from sim.export import reference_walk_timing
+
+    task = WalkTask()
+    shipped = reference_walk_timing().phase_rate
+    cmd = np.random.default_rng(0).uniform(task.command_type.lower(), task.command_type.upper(), (64, 7))
+    names = task.command_type.names()
+    np.testing.assert_allclose(task.phase_rate(cmd),
+                               shipped.evaluate(cmd[:, [names.index(a) for a in shipped.axes]]))

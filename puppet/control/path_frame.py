@@ -66,3 +66,33 @@ def to_path(frame: np.ndarray, world_xy: np.ndarray) -> np.ndarray:
     d = world_xy - frame[:, :2]
     c, s = np.cos(frame[:, 2]), np.sin(frame[:, 2])
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+
+
+def advance(kind: str, frame: np.ndarray, phase: np.ndarray, command: np.ndarray, dt: float, *,
+            torso_xy: np.ndarray, torso_yaw: np.ndarray, feet: np.ndarray | None = None,
+            phase_rate: np.ndarray | None = None, duration: float | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Path frame (N, 3) and phase (N,) over one policy period, for every motion type.
+
+    The one implementation of the low-level controller's path-frame and phase
+    propagation, called by the training environments and the onboard switcher:
+
+    - perpetual: the frame converges to ``feet`` (N, 3), then is projected;
+    - periodic: the phase advances at ``phase_rate`` (N,), the frame integrates the
+      commanded path velocity (``command`` in WalkCommand order), then is projected;
+    - episodic: the phase advances by dt / ``duration``; the frame stays the start frame.
+    """
+    from puppet.control import phase as ph
+    from puppet.control.commands import WalkCommand
+
+    if kind == "perpetual":
+        return project(converge(frame, feet, dt), torso_xy, torso_yaw), phase
+    if kind == "periodic":
+        names = WalkCommand.names()
+        v = command[:, [names.index("vx"), names.index("vy")]]
+        w = command[:, names.index("yaw_rate")]
+        moved = integrate(frame, v, w, dt)
+        return project(moved, torso_xy, torso_yaw), ph.advance_periodic(phase, phase_rate, dt)
+    if kind == "episodic":
+        return frame, ph.advance_episodic(phase, duration, dt)
+    raise ValueError(f"unknown policy kind {kind!r}; valid: perpetual, periodic, episodic")

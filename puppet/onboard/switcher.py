@@ -27,7 +27,6 @@ import logging
 import numpy as np
 
 from puppet.control import path_frame as pf
-from puppet.control import phase as ph
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.kinematics import FeetKinematics
 from puppet.control.lowlevel import target_to_action
@@ -193,24 +192,22 @@ class Switcher:
         return a
 
     def advance(self, state: RobotState, dt: float = DT) -> None:
-        """Path frame and phase over one policy period, after the low-level steps."""
+        """Path frame and phase over one policy period, after the low-level steps
+        (the shared ``puppet.control.path_frame.advance``, as in training)."""
         kind = self.policy.kind
-        torso_xy, torso_yaw = state.torso_pos[None, :2], yaw_of(state.torso_quat[None])
-        frame = self.path_frame[None]
+        cmd = self.command()[None]
+        feet = rate = duration = None
         if kind == "perpetual":
-            target = self.feet.frame(state.torso_pos, state.torso_quat, state.q)[None]
-            self.path_frame = pf.project(pf.converge(frame, target, dt), torso_xy, torso_yaw)[0]
+            feet = self.feet.frame(state.torso_pos, state.torso_quat, state.q)[None]
         elif kind == "periodic":
-            cmd = self.command()
-            timing = self.policy.metadata.walk
-            table = timing.phase_rate
-            rate = table.evaluate(cmd[[_WALK.index(a) for a in table.axes]][None])
-            self.phase = float(ph.advance_periodic(np.array([self.phase]), rate, dt)[0])
-            moved = pf.integrate(frame, cmd[_VEL[:2]][None], cmd[_VEL[2:]], dt)
-            self.path_frame = pf.project(moved, torso_xy, torso_yaw)[0]
+            table = self.policy.metadata.walk.phase_rate
+            rate = table.evaluate(cmd[0, [_WALK.index(a) for a in table.axes]][None])
         else:
-            self.phase = float(ph.advance_episodic(np.array([self.phase]),
-                                                   self.policy.metadata.duration, dt)[0])
+            duration = self.policy.metadata.duration
+        frame, phase = pf.advance(kind, self.path_frame[None], np.array([self.phase]), cmd, dt,
+                                  torso_xy=state.torso_pos[None, :2], torso_yaw=yaw_of(state.torso_quat[None]),
+                                  feet=feet, phase_rate=rate, duration=duration)
+        self.path_frame, self.phase = frame[0], float(phase[0])
 
     @property
     def display_phase(self) -> float | None:

@@ -3,7 +3,7 @@
 Per policy step (50 Hz) and for all N environments: the shared low-level path
 (puppet.control.lowlevel) turns the action into 12 setpoints, the shared
 actuator model (puppet.control.actuator) turns each into torques, MuJoCo
-steps at 600 Hz, the task advances the path frame and phase with the shared
+steps at 600 Hz, the path frame and phase advance with the shared
 code (puppet.control.path_frame / phase), the reference is looked up, the
 paper's rewards are computed and the observation is built with the runtime's
 own function (puppet.control.observation.build_observation).
@@ -221,13 +221,18 @@ class PuppetEnv:
             self.command[resample] = self._sample_commands(resample.size)
             self.command_timer[resample] = self.task.sample_command_hold(self.rng, resample.size)
         pos, quat, _, _ = self.torso()
-        feet_xy = np.stack([self.physics.sensor("left_foot_pos")[:, :2],
-                            self.physics.sensor("right_foot_pos")[:, :2]], axis=1)
-        feet_yaw = np.stack([yaw_of(self.physics.sensor("left_foot_quat")),
-                             yaw_of(self.physics.sensor("right_foot_quat"))], axis=1)
-        frame, self.phase = self.task.advance(self.path_frame, self.phase, self.command,
-                                              pf.feet_frame(feet_xy, feet_yaw), DT)
-        self.path_frame = pf.project(frame, pos[:, :2], yaw_of(quat)) if self.task.project_path_frame else frame
+        kind, task = self.task.kind, self.task
+        feet = None
+        if kind == "perpetual":
+            feet_xy = np.stack([self.physics.sensor("left_foot_pos")[:, :2],
+                                self.physics.sensor("right_foot_pos")[:, :2]], axis=1)
+            feet_yaw = np.stack([yaw_of(self.physics.sensor("left_foot_quat")),
+                                 yaw_of(self.physics.sensor("right_foot_quat"))], axis=1)
+            feet = pf.feet_frame(feet_xy, feet_yaw)
+        self.path_frame, self.phase = pf.advance(
+            kind, self.path_frame, self.phase, self.command, DT, torso_xy=pos[:, :2], torso_yaw=yaw_of(quat),
+            feet=feet, phase_rate=task.phase_rate(self.command) if kind == "periodic" else None,
+            duration=task.duration if kind == "episodic" else None)
 
     # -- observations -----------------------------------------------------------------------
     def observations(self) -> tuple[np.ndarray, np.ndarray]:

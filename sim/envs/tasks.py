@@ -1,15 +1,14 @@
-"""The three motion types as training tasks: commands, phase, path frame and reference.
+"""The three motion types as training tasks: commands, phase timing and reference.
 
-Every path-frame and phase update goes through puppet.control (the runtime
-uses the same functions); the references come from sim.reference.
+The path frame and phase themselves advance in ``puppet.control.path_frame.advance``,
+the function the runtime calls too; a task only supplies what that needs (the
+walking phase rate, the episodic duration). The references come from sim.reference.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from puppet.control import path_frame as pf
-from puppet.control import phase as ph
 from puppet.control.commands import StandCommand, WalkCommand
 from sim.envs.rewards import WeightBoost
 
@@ -30,7 +29,6 @@ class StandTask:
     command_size = len(StandCommand.names())
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
-    project_path_frame = True
 
     def __init__(self):
         from sim.reference.standing import StandingReference
@@ -46,9 +44,6 @@ class StandTask:
     def initial_phase(self, rng, n):
         return np.zeros(n)
 
-    def advance(self, frame, phase, command, feet_frame, dt):
-        return pf.converge(frame, feet_frame, dt), phase
-
     def reference(self, frame, phase, command):
         return self.generator.evaluate(frame, command), None
 
@@ -61,12 +56,15 @@ class WalkTask:
     command_size = len(WalkCommand.names())
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
-    project_path_frame = True
 
     def __init__(self):
-        from sim.reference.walking import WalkingReference
+        from sim.export import walk_timing
+        from sim.reference.walking import LEFT_STEP_PHASE, RIGHT_STEP_PHASE, WalkingReference
 
         self.generator = WalkingReference()
+        # The phase rate is the table the policy file carries, so the runtime drives the
+        # phase exactly as training did.
+        self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
 
     def sample_commands(self, rng, n):
         cmd = _uniform_commands(WalkCommand, rng, n, p_default=0.15)
@@ -85,12 +83,9 @@ class WalkTask:
     def initial_phase(self, rng, n):
         return rng.random(n)
 
-    def advance(self, frame, phase, command, feet_frame, dt):
-        names = WalkCommand.names()
-        v = command[:, [names.index("vx"), names.index("vy")]]
-        w = command[:, names.index("yaw_rate")]
-        _, rate = self.generator.evaluate(frame, phase, command)
-        return pf.integrate(frame, v, w, dt), ph.advance_periodic(phase, rate, dt)
+    def phase_rate(self, command):
+        table, names = self.timing.phase_rate, WalkCommand.names()
+        return table.evaluate(command[:, [names.index(a) for a in table.axes]])
 
     def reference(self, frame, phase, command):
         return self.generator.evaluate(frame, phase, command)
@@ -102,7 +97,6 @@ class EpisodicTask:
     kind = "episodic"
     command_type = None
     command_size = 0
-    project_path_frame = False
 
     def __init__(self, name: str):
         from sim.reference.episodic import EpisodicMotion
@@ -125,8 +119,9 @@ class EpisodicTask:
         # Reference state initialisation along the whole motion, with extra weight on its start.
         return np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.0, 0.95, n))
 
-    def advance(self, frame, phase, command, feet_frame, dt):
-        return frame, ph.advance_episodic(phase, self.motion.duration, dt)
+    @property
+    def duration(self) -> float:
+        return self.motion.duration
 
     def reference(self, frame, phase, command):
         return self.motion.evaluate(frame, phase), None
