@@ -11,7 +11,8 @@ import pytest
 import torch
 
 from puppet.control.observation import ObservationLayout
-from puppet.policy import NonFiniteAction, Policy, PolicyFileError, PolicyLibrary, PolicyMetadata
+from puppet.policy import (NonFiniteAction, NonFiniteObservation, Policy, PolicyFileError, PolicyLibrary,
+                           PolicyMetadata)
 from puppet.robot import ROBOT
 from sim.export import export_module, walk_timing
 from sim.reference.gait import DEFAULT_GAIT, GaitSamples
@@ -214,7 +215,7 @@ def test_non_finite_action_raises(tmp_path):
     good = Policy(make_policy(tmp_path, "perpetual", "other"))
     obs = np.zeros(good.layout.size)
     obs[3] = np.nan
-    with pytest.raises(NonFiniteAction):
+    with pytest.raises(NonFiniteObservation):
         good.act(obs)
 
 

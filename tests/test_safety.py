@@ -256,3 +256,35 @@ def test_frozen_startup_holds_the_free_standing_twin_upright():
     state = twin.read_state()
     assert not state.body_ground_contact
     assert state.torso_pos[2] > 0.3
+
+
+def test_a_non_finite_state_estimate_holds_one_tick_and_keeps_the_policy(policies):
+    loop, port, twin, _ = make_loop(policies)
+    drive(loop, port, 3)
+    held = loop.lowlevel.current[0].copy()
+    real_read = twin.read_state
+
+    def broken_state():
+        s = real_read()
+        s.torso_linvel[:] = np.nan
+        return s
+
+    loop.state = broken_state()
+    drive(loop, port, 1)
+    assert "non_finite_observation" in loop.safety.faults
+    np.testing.assert_array_equal(loop.lowlevel.current[0], held)
+    assert "stand" in loop.library and loop.safety.state == SafetyState.ACTIVE
+    drive(loop, port, 2)  # the next good estimate is acted on again
+    assert loop.switcher.mode == "stand" and "stand" in loop.library
+
+
+def test_a_message_that_fails_to_apply_is_counted_not_fatal(policies, monkeypatch):
+    loop, port, _, _ = make_loop(policies)
+
+    def boom(msg, now):
+        raise RuntimeError("handler bug")
+
+    monkeypatch.setattr(loop, "_policy_msg", boom)
+    drive(loop, port, 2)
+    assert "message_error" in loop.safety.faults
+    assert loop.ticks >= 3

@@ -36,6 +36,7 @@ from puppet.onboard.safety import Safety, SafetyConfig, SafetyState
 from puppet.onboard.switcher import DT, Switcher, UnavailableMode
 from puppet.onboard.telemetry import Telemetry
 from puppet.policy.library import PolicyLibrary
+from puppet.policy.policy import NonFiniteAction, NonFiniteObservation
 from puppet.robot import LOWLEVEL_RATE_HZ, SUBSTEPS
 from puppet.transport.messages import (AudioMsg, CueMsg, HeartbeatMsg, InputMsg, Message,
                                        PolicyMsg, ShowMsg)
@@ -95,7 +96,11 @@ class OnboardLoop:
     def tick(self) -> None:
         now = self.clock.now()
         for msg in self.port.poll():
-            self._handle(msg, now)
+            try:
+                self._handle(msg, now)
+            except Exception:  # one message must never end the onboard process
+                log.exception("handling %s failed; message ignored", type(msg).__name__)
+                self.safety.faults.add("message_error")
         if self._walk_until is not None and now >= self._walk_until:
             self._walk_until = None
             self._request("stand")
@@ -214,7 +219,13 @@ class OnboardLoop:
         sw.update()
         try:
             target = action_to_target(sw.act(self.state))
-        except Exception as e:  # NonFiniteAction or an onnxruntime failure: never actuate it
+        except NonFiniteObservation as e:  # a bad state estimate: hold this tick, keep the policy
+            log.warning("%s; holding the last target", e)
+            self.safety.faults.add("non_finite_observation")
+            target = self.lowlevel.current[0].copy()
+        except Exception as e:  # NonFiniteAction, onnxruntime or observation failures: never actuate
+            if not isinstance(e, NonFiniteAction):
+                log.exception("policy %s raised", sw.mode)
             target = self.lowlevel.current[0].copy()
             self._policy_failed(sw.mode, e)
         self.lowlevel.set_target(target[None])

@@ -7,7 +7,7 @@
 
 from puppet.policy.library import PolicyLibrary
 from puppet.policy.metadata import PolicyFileError, PolicyMetadata, WalkTiming
-from puppet.policy.policy import NonFiniteAction, Policy
+from puppet.policy.policy import NonFiniteAction, NonFiniteObservation, Policy
 
 __all__ = ["Policy", "PolicyLibrary", "PolicyMetadata", "PolicyFileError", "WalkTiming",
-           "NonFiniteAction"]
+           "NonFiniteAction", "NonFiniteObservation"]

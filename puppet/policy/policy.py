@@ -23,6 +23,10 @@ class NonFiniteAction(RuntimeError):
     """The network produced NaN or infinite actions; they must not reach the actuators."""
 
 
+class NonFiniteObservation(ValueError):
+    """The state estimate fed to the policy is not finite: skip this tick, keep the policy."""
+
+
 def _session(path: Path):
     import onnxruntime as ort
 
@@ -94,14 +98,15 @@ class Policy:
     def act(self, obs: np.ndarray) -> np.ndarray:
         """The action (J,) for observation ``obs`` (D,) or (1, D), clipped like in training.
 
-        Raises NonFiniteAction when the network output (or the observation) is not finite.
+        Raises NonFiniteObservation for a non-finite observation and NonFiniteAction when the
+        network output is not finite.
         """
         obs = np.asarray(obs)
         if obs.size != self.layout.size:
             raise ValueError(f"{self.path}: observation has {obs.size} values, "
                              f"the layout {self.layout.size}")
         if not np.all(np.isfinite(obs)):
-            raise NonFiniteAction(f"{self.path}: non-finite observation")
+            raise NonFiniteObservation(f"{self.path}: non-finite observation")
         a = self._run(obs)
         if not np.all(np.isfinite(a)):
             raise NonFiniteAction(f"{self.path}: non-finite action {a}")
