@@ -25,7 +25,7 @@ import torch
 
 from puppet.clock import SimClock
 from puppet.control.commands import ShowCommand, WalkCommand
-from puppet.control.kinematics import FeetKinematics
+from puppet.control.feet import FeetKinematics
 from puppet.control.observation import ObservationLayout
 from puppet.model import load_model
 from puppet.onboard.backend import RobotBackend, RobotState

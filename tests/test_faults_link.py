@@ -1,4 +1,4 @@
-"""The lossy link (puppet/reliability/faults.py): seeded decisions, and real Zenoh on loopback
+"""The lossy link (puppet/transport/faults.py): seeded decisions, and real Zenoh on loopback
 between two sessions, one of them lossy: drops, delays, duplicates and reordering reach the
 real receiver, which drops stale copies and counts them. Ports 178xx."""
 
@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from puppet.reliability.faults import (FAULTS_ENV, FaultModel, FaultSpec, FaultSpecError,
+from puppet.transport.faults import (FAULTS_ENV, FaultModel, FaultSpec, FaultSpecError,
                                        LossySession, message_type, wrap_from_env)
 from puppet.robot import ROBOT
 from puppet.transport import (HeartbeatMsg, Inbox, KeySpace, Link, PolicyMsg, SessionConfig,

@@ -10,7 +10,7 @@ import pytest
 
 from puppet.clock import SimClock
 from puppet.control.commands import WalkCommand
-from puppet.control.kinematics import FeetKinematics
+from puppet.control.feet import FeetKinematics
 from puppet.model import load_model
 from puppet.onboard.loop import OnboardLoop
 from puppet.onboard.ports import LocalPort

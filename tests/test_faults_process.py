@@ -26,7 +26,7 @@ import pytest
 
 from puppet.operator.app import OperatorApp, OperatorConfig
 from puppet.operator.outbox import ROBOT_ON
-from puppet.reliability.faults import FAULTS_ENV, FaultModel, FaultSpec, LossySession
+from puppet.transport.faults import FAULTS_ENV, FaultModel, FaultSpec, LossySession
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, open_session
 from test_policy import make_policy
 

@@ -12,7 +12,7 @@ import pytest
 from puppet.clock import SimClock
 from puppet.control import path_frame as pf
 from puppet.control.commands import ShowCommand, StandCommand
-from puppet.control.kinematics import FeetKinematics
+from puppet.control.feet import FeetKinematics
 from puppet.control.rotations import rotate_inverse, yaw_of
 from puppet.model import load_model
 from puppet.onboard.audio import AudioEngine, ClipLibrary, NullSink

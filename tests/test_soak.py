@@ -141,7 +141,7 @@ def test_puppeteer_abandons_an_activity_when_the_robot_stops():
 
 def test_clamp_counter_counts_commands_outside_the_trained_ranges(policies):
     from puppet.clock import SimClock
-    from puppet.control.kinematics import FeetKinematics
+    from puppet.control.feet import FeetKinematics
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardLoop
     from puppet.onboard.ports import LocalPort

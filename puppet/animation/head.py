@@ -3,7 +3,7 @@
 The configuration c_t = (torso position, torso orientation, neck joints); the
 policy commands need the head pose: the height of the head joint centre and
 the head orientation, both in path coordinates. The chain is the character's
-(sim/reference/kinematics.py reads its geometry from the MuJoCo model and the
+(puppet/control/robot_kinematics.py reads its geometry from the MuJoCo model and the
 same ``Kinematics`` checks it): a lower neck pitch at the torso
 (``neck_forward``), a straight link of length L to the head joint centre, then
 pitch, yaw and roll there, so

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from puppet.clock import Clock
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
-from puppet.control.kinematics import FeetKinematics
+from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import action_to_target
 from puppet.onboard.backend import RobotBackend, RobotState
 from puppet.onboard.fastpath import SingleLowLevel

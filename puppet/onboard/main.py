@@ -62,7 +62,7 @@ def _interrupt(signum, frame) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from puppet.control.kinematics import FeetKinematics
+    from puppet.control.feet import FeetKinematics
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardConfig, OnboardLoop
     from puppet.onboard.ports import ZenohPort

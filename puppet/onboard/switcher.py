@@ -28,7 +28,7 @@ import numpy as np
 
 from puppet.control import path_frame as pf
 from puppet.control.commands import StandCommand, WalkCommand
-from puppet.control.kinematics import FeetKinematics
+from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import target_to_action
 from puppet.control.observation import build_observation
 from puppet.control.rotations import yaw_of

@@ -148,7 +148,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     """
     from puppet.animation.engine import AnimationEngine
     from puppet.animation.library import ClipLibrary
-    from puppet.control.kinematics import FeetKinematics
+    from puppet.control.feet import FeetKinematics
     from puppet.input.mapping import load_mapping
     from puppet.model import load_model
     from puppet.onboard.loop import OnboardLoop

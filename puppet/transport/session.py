@@ -10,7 +10,7 @@ to the same (``tcp/<robot-ip>:7447``).
 Environment overrides (comma-separated endpoint lists):
 ``PUPPET_ZENOH_LISTEN``, ``PUPPET_ZENOH_CONNECT``; ``PUPPET_ZENOH_MULTICAST=1``
 turns multicast scouting back on. ``PUPPET_LINK_FAULTS`` makes what this
-process sends lossy (drop, delay, duplicate, reorder; puppet/reliability/faults.py).
+process sends lossy (drop, delay, duplicate, reorder; puppet/transport/faults.py).
 """
 
 from __future__ import annotations
@@ -87,6 +87,6 @@ def open_session(config: SessionConfig) -> zenoh.Session:
         raise RuntimeError(f"cannot open zenoh session (listen={list(config.listen)}, "
                            f"connect={list(config.connect)}): {e}") from e
     # Fault injection for tests and soaks (PUPPET_LINK_FAULTS; off when unset): a lossy link.
-    from puppet.reliability.faults import wrap_from_env
+    from puppet.transport.faults import wrap_from_env
 
     return wrap_from_env(session)
