@@ -11,12 +11,13 @@ import argparse
 import statistics
 import time
 
+from puppet.robot import POLICY_DT
 from puppet.animation.engine import AnimationEngine
 from puppet.animation.library import ClipLibrary
 from puppet.input.frame import InputFrame
 from puppet.input.mapping import load_mapping
 
-DT = 0.02
+DT = POLICY_DT
 
 
 def scenario(engine: AnimationEngine, mode: str, axes: dict[str, float], trigger: str | None,

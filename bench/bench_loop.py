@@ -16,9 +16,10 @@ import time
 
 import numpy as np
 
+from puppet.robot import POLICY_DT
 from puppet.clock import RealClock
 
-DT = 0.02  # s, the 50 Hz policy period
+DT = POLICY_DT  # s, the 50 Hz policy period
 
 
 def lateness_ms(seconds: float, spin: bool) -> np.ndarray:

@@ -17,6 +17,7 @@ import argparse
 import time
 
 from puppet.show.remote import Remote
+from puppet.transport.keys import DEFAULT_ROBOT
 
 
 def policy(remote: Remote) -> str:
@@ -26,7 +27,7 @@ def policy(remote: Remote) -> str:
 
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", default="puppet")
+    p.add_argument("--robot", default=DEFAULT_ROBOT)
     p.add_argument("--connect", default=None, help="onboard endpoint, e.g. tcp/192.168.1.20:7447")
     args = p.parse_args()
 

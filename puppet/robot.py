@@ -21,6 +21,7 @@ import numpy as np
 # Control rates (paper, Low-level Control section).
 POLICY_RATE_HZ = 50.0
 LOWLEVEL_RATE_HZ = 600.0
+POLICY_DT = 1.0 / POLICY_RATE_HZ  # s, one policy period
 SUBSTEPS = int(round(LOWLEVEL_RATE_HZ / POLICY_RATE_HZ))  # 12 low-level steps per policy step
 FILTER_CUTOFF_HZ = 37.5
 

@@ -30,12 +30,14 @@ from pathlib import Path
 
 import numpy as np
 
+from puppet.robot import POLICY_DT
+
 log = logging.getLogger("sim.evaluate")
 REPO = Path(__file__).resolve().parents[1]
 PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance": 0.027, "jump": 0.043,
              "tantrum": 0.032}
 TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95}  # episodic: 0.95
-DT = 0.02
+DT = POLICY_DT
 MAE_EVERY = 5  # ticks between tracking-error samples (the standing reference costs ~10 ms per call)
 
 

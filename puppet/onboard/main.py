@@ -20,6 +20,7 @@ import sys
 import time
 
 from puppet.clock import RealClock, SimClock
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
@@ -28,7 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from puppet.policy.library import DEFAULT_DIR
     from puppet.transport.session import ONBOARD_ENDPOINT
 
-    p.add_argument("--robot", default="puppet", help="robot name: the key namespace (default puppet)")
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot name: the key namespace (default {DEFAULT_ROBOT})")
     p.add_argument("--policies", default=str(DEFAULT_DIR), help="folder of .onnx policy files")
     p.add_argument("--listen", default=ONBOARD_ENDPOINT,
                    help=f"zenoh listen endpoint (default {ONBOARD_ENDPOINT}; "

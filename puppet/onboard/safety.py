@@ -71,7 +71,7 @@ class SafetyConfig:
 def tilt(quat: np.ndarray) -> float:
     """Angle (rad) between the torso's z axis and the world's vertical; quat wxyz."""
     w, x, y, z = quat
-    zz = 1.0 - 2.0 * (x * x + y * y)  # R[2, 2]
+    zz = w * w - x * x - y * y + z * z  # R[2, 2] times |q|^2, right for any norm
     return float(np.arccos(np.clip(zz / max(np.dot(quat, quat), 1e-12), -1.0, 1.0)))
 
 

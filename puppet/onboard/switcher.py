@@ -35,11 +35,11 @@ from puppet.control.rotations import yaw_of
 from puppet.onboard.backend import RobotState
 from puppet.policy.library import PolicyLibrary
 from puppet.policy.policy import Policy
-from puppet.robot import POLICY_RATE_HZ, ROBOT
+from puppet.robot import POLICY_DT, ROBOT
 
 log = logging.getLogger(__name__)
 
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 _WALK = WalkCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
 

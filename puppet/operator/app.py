@@ -42,19 +42,19 @@ from puppet.operator.outbox import Outbox, Sent
 from puppet.operator.status import StatusModel, TelemetryMonitor, build_status, link_status, \
     reported_mode
 from puppet.operator.twin_view import TwinView
-from puppet.robot import POLICY_RATE_HZ
+from puppet.robot import POLICY_DT
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, open_session
 from puppet.transport.pairing import PairingError, load_secret, new_secret
 from puppet.transport.session import ONBOARD_ENDPOINT
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 HEARTBEAT_PERIOD_S = 0.1
 PROBE_S = 1.5  # how long to wait for an onboard process to answer before starting one
 PRESSED_SHOW_S = 0.3  # how long a pressed screen button stays highlighted
 QUIT_KEY = "key_escape"
-DEFAULT_ROBOT = "puppet"  # the robot name `puppet onboard` uses by default
 
 
 @dataclass
@@ -360,7 +360,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     twin.add_argument("--no-twin", dest="with_twin", action="store_false",
                       help="never start one (default: start one when the endpoint is on this "
                            "machine and no onboard process answers)")
-    p.add_argument("--map", default="steamdeck", help="gamepad button map (mappings/NAME.yaml)")
+    p.add_argument("--mapping", "--map", dest="map", default="steamdeck", help="gamepad button map (mappings/NAME.yaml)")
     p.add_argument("--keyboard-map", default="keyboard",
                    help="keyboard map, used while no gamepad is attached")
     p.add_argument("--record", type=Path, metavar="FILE.yaml",

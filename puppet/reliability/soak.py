@@ -41,13 +41,13 @@ from puppet.control.disturbance import ALL as ALL_DISTURBANCES
 from puppet.operator.outbox import Outbox
 from puppet.operator.status import reported_mode
 from puppet.reliability.puppeteer import RandomPuppeteer
-from puppet.robot import POLICY_RATE_HZ
+from puppet.robot import POLICY_DT
 from puppet.show.player import IgnoredActions, policy_summary
 from puppet.show.report import ReportBuilder
 
 log = logging.getLogger(__name__)
 
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 FALL_PAUSE_S = 2.0  # a fallen robot stays down this long before it is picked up
 TARGET = "one simulated hour without a fall"
 
@@ -255,7 +255,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="simulated hours to run (default 1)")
     p.add_argument("--seed", type=int, default=0, help="seed of the puppeteer, twin and pushes")
     p.add_argument("--policies", type=Path, help="policy folder (default policies/)")
-    p.add_argument("--map", default="steamdeck", help="gamepad button map (default steamdeck)")
+    p.add_argument("--mapping", "--map", dest="map", default="steamdeck", help="gamepad button map (default steamdeck)")
     p.add_argument("--no-disturbances", action="store_true",
                    help="switch the paper's disturbance table off")
     p.add_argument("--fixed-base", action="store_true",

@@ -26,6 +26,7 @@ from puppet.show.report import ReportBuilder
 from puppet.transport import (Inbox, KeySpace, Link, SessionConfig, StateMsg, load_secret,
                               open_session)
 from puppet.transport.session import ONBOARD_ENDPOINT
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
@@ -40,7 +41,7 @@ def _stats(values: list[float]) -> dict | None:
             "p99": round(float(np.percentile(a, 99)), 3), "max": round(float(a.max()), 3)}
 
 
-def play_live(show: Show, *, robot: str = "puppet", endpoint: str | None = None,
+def play_live(show: Show, *, robot: str = DEFAULT_ROBOT, endpoint: str | None = None,
               secret: bytes | None = None, telemetry: Path | None = None, wait_s: float = 10.0,
               progress: Callable[[str], None] | None = None) -> dict:
     """Play ``show`` against the onboard process of ``robot`` at ``endpoint``; returns the report.

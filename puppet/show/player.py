@@ -46,16 +46,17 @@ from puppet.clock import SimClock
 from puppet.input.frame import InputFrame
 from puppet.operator.outbox import ROBOT_ON, Outbox, Sent
 from puppet.operator.status import reported_mode
-from puppet.robot import POLICY_RATE_HZ
+from puppet.robot import POLICY_DT, POLICY_RATE_HZ
 from puppet.show.cues import CueDriver, DriverTick
 from puppet.show.format import Scheduled, Show, ShowError, load_show
 from puppet.show.report import ReportBuilder
 from puppet.show.timeline import EPS, ShowTimeline
 from puppet.transport.messages import Message, StateMsg
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 PROGRESS_EVERY_S = 5.0  # simulated seconds between progress lines
 SHOW_CHECK_EVERY_S = 1.0  # simulated seconds between looks at the show file
 ALL_MODES = ("stand", "walk", *(f"episodic:{m}" for m in EPISODIC_MOTIONS))
@@ -313,7 +314,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mapping", help="button map to use instead of the show's own")
     p.add_argument("--live", action="store_true",
                    help="play in real time against a running 'puppet onboard' over Zenoh")
-    p.add_argument("--robot", default="puppet", help="robot name for --live (default puppet)")
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot name for --live (default {DEFAULT_ROBOT})")
     p.add_argument("--connect", help="onboard endpoint for --live (default tcp/127.0.0.1:7447)")
     p.add_argument("--wait", type=float, default=10.0,
                    help="--live: seconds to wait for the onboard's telemetry (default 10)")

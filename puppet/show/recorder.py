@@ -28,12 +28,12 @@ from pathlib import Path
 
 from puppet.input.frame import AXES, InputFrame
 from puppet.input.mapping import MAPPINGS_DIR, ButtonMap
-from puppet.robot import POLICY_RATE_HZ
+from puppet.robot import POLICY_DT, POLICY_RATE_HZ
 from puppet.show.format import (FORMAT, AudioCue, ClipCue, Cue, EpisodicCue, MotionStopCue,
                                 ShowOverride, StandCue, WalkCue, _bound_inputs)
 from puppet.show.timeline import EPS
 
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 
 
 def _held(frame: InputFrame) -> set[str]:

@@ -42,6 +42,7 @@ from puppet.transport.link import Inbox, Receiver, ZenohPublisher
 from puppet.transport.messages import CueMsg, InputMsg, Message, StateMsg
 from puppet.transport.pairing import load_secret
 from puppet.transport.session import ONBOARD_ENDPOINT, SessionConfig, open_session
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
@@ -66,7 +67,7 @@ class Remote:
     docs/protocol.md says); ``mapping``: button map whose labels ``press`` accepts.
     """
 
-    def __init__(self, robot: str = "puppet", endpoint: str | None = None,
+    def __init__(self, robot: str = DEFAULT_ROBOT, endpoint: str | None = None,
                  secret: bytes | None = None, mapping: str = "steamdeck") -> None:
         self.keys = KeySpace(robot)
         config = SessionConfig.operator(endpoint or ONBOARD_ENDPOINT)
@@ -212,7 +213,7 @@ class RemoteSource(InputSource):
 
 # -- CLI ------------------------------------------------------------------------------------
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot", default="puppet", help="robot name (default puppet)")
+    p.add_argument("--robot", default=DEFAULT_ROBOT, help=f"robot name (default {DEFAULT_ROBOT})")
     p.add_argument("--connect", help=f"onboard endpoint (default {ONBOARD_ENDPOINT} or "
                                      "$PUPPET_ZENOH_CONNECT)")
     p.add_argument("--mapping", default="steamdeck", help="button map for input labels")

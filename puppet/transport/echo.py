@@ -26,6 +26,7 @@ from puppet.transport.link import Link
 from puppet.transport.messages import Message, PolicyMsg, StateMsg
 from puppet.transport.pairing import load_secret
 from puppet.transport.session import ONBOARD_ENDPOINT, SessionConfig, open_session
+from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
 
@@ -69,7 +70,7 @@ def summary(state: EchoState, link: Link) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", default="puppet")
+    p.add_argument("--robot", default=DEFAULT_ROBOT)
     p.add_argument("--listen", default=ONBOARD_ENDPOINT)
     p.add_argument("--rate", type=float, default=50.0, help="state messages per second")
     p.add_argument("--duration", type=float, default=float("inf"), help="seconds, then exit")

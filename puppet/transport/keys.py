@@ -26,6 +26,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+
+DEFAULT_ROBOT = "puppet"  # the robot name (key namespace) when none is given
 PROTOCOL_VERSION = 1
 ROOT = f"puppet/@v{PROTOCOL_VERSION}"
 

@@ -27,12 +27,12 @@ from puppet.control.observation import ObservationLayout, build_observation
 from puppet.control.rotations import box_minus, quat_mul, rotate, rotate_inverse, yaw_of
 from puppet.model import load_model
 from puppet.onboard.twin import StateNoise
-from puppet.robot import POLICY_RATE_HZ, ROBOT, SUBSTEPS
+from puppet.robot import POLICY_DT, POLICY_RATE_HZ, ROBOT, SUBSTEPS
 from sim.envs.physics import BatchPhysics
 from sim.envs.rewards import RewardInputs, weighted_reward
 
 log = logging.getLogger(__name__)
-DT = 1.0 / POLICY_RATE_HZ
+DT = POLICY_DT
 
 
 @dataclass
