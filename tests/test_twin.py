@@ -7,7 +7,8 @@ from puppet.control.actuator import ActuatorRandomization
 from puppet.control.commands import ShowCommand
 from puppet.control.disturbance import SMALL
 from puppet.model import load_model
-from puppet.onboard.twin import MujocoTwin, StateNoise
+from puppet.control.noise import StateNoise
+from puppet.onboard.twin import MujocoTwin
 from puppet.robot import ROBOT
 
 

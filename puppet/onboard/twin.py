@@ -8,7 +8,6 @@ noise. Show functions change the model's appearance only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -16,23 +15,10 @@ import numpy as np
 from puppet.control.actuator import ActuatorModel, ActuatorRandomization
 from puppet.control.commands import ShowCommand
 from puppet.control.disturbance import DisturbanceProcess
+from puppet.control.noise import StateNoise
 from puppet.model import ModelIndex, load_model
 from puppet.onboard.backend import RobotBackend, RobotState
 from puppet.robot import ROBOT, RobotDescription
-
-
-@dataclass(frozen=True)
-class StateNoise:
-    """Standard deviations of the torso estimate's noise (IMU-based estimator)."""
-
-    linvel: float = 0.02  # m/s
-    angvel: float = 0.02  # rad/s
-    orientation: float = 0.005  # rad
-    joint_velocity: float = 0.02  # rad/s
-
-    @classmethod
-    def off(cls) -> "StateNoise":
-        return cls(0.0, 0.0, 0.0, 0.0)
 
 
 class GroundContacts:
@@ -141,19 +127,14 @@ class MujocoTwin(RobotBackend):
         rng = self.rng
         qdot_true = d.qvel[idx.qvel]
         pos, quat, linvel, angvel = self._torso_state()
-        if n.orientation:
-            dq, axis = np.empty(4), rng.standard_normal(3)
-            axis /= np.linalg.norm(axis)
-            mujoco.mju_axisAngle2Quat(dq, axis, n.orientation * rng.standard_normal())
-            mujoco.mju_mulQuat(quat, quat, dq)
-        linvel = linvel + n.linvel * rng.standard_normal(3)
-        angvel = angvel + n.angvel * rng.standard_normal(3)
+        quat, linvel, angvel, qdot = (a[0] for a in n.apply(
+            rng, quat[None], linvel[None], angvel[None], qdot_true[None]))
         lower, upper = self.actuators.torque_limits(qdot_true[None])
         feet, body_down, self_collision = self.contacts.classify(d)
         return RobotState(
             t=float(d.time),
             q=self._q_measured.copy(),
-            qdot=qdot_true + n.joint_velocity * rng.standard_normal(qdot_true.shape),
+            qdot=qdot,
             torso_pos=pos,
             torso_quat=quat,
             torso_linvel=linvel,

@@ -23,10 +23,10 @@ from puppet.control import path_frame as pf
 from puppet.control.actuator import ActuatorModel, ActuatorRandomization
 from puppet.control.disturbance import ALL, DisturbanceProcess
 from puppet.control.lowlevel import LowLevelController, action_to_target, target_to_action
+from puppet.control.noise import StateNoise
 from puppet.control.observation import ObservationLayout, build_observation
-from puppet.control.rotations import box_minus, quat_mul, rotate, rotate_inverse, yaw_of
+from puppet.control.rotations import box_minus, rotate, rotate_inverse, yaw_of
 from puppet.model import load_model
-from puppet.onboard.twin import StateNoise
 from puppet.robot import POLICY_DT, POLICY_RATE_HZ, ROBOT, SUBSTEPS
 from sim.envs.physics import BatchPhysics
 from sim.envs.rewards import RewardInputs, weighted_reward
@@ -240,21 +240,12 @@ class PuppetEnv:
         pos, quat, linvel, angvel = self.torso()
         linvel_body = rotate_inverse(quat, linvel)
         angvel_body = self.physics.qvel[:, 3:6]
-        n, rng, noise = self.num_envs, self.rng, self.noise
+        rng, noise = self.rng, self.noise
         common = dict(action_prev1=self.action_prev1, action_prev2=self.action_prev2,
                       path_frame=self.path_frame, phase=self.phase, command=self.command)
         clean = build_observation(self.layout, pos, quat, linvel_body, angvel_body, self.q, self.qdot, **common)
-        if noise.orientation:
-            axis = rng.standard_normal((n, 3))
-            angle = noise.orientation * rng.standard_normal((n, 1))
-            half = 0.5 * angle
-            unit = axis / np.linalg.norm(axis, axis=1, keepdims=True)
-            quat = quat_mul(quat, np.concatenate([np.cos(half), np.sin(half) * unit], axis=1))
-        actor = build_observation(
-            self.layout, pos, quat,
-            linvel_body + noise.linvel * rng.standard_normal((n, 3)),
-            angvel_body + noise.angvel * rng.standard_normal((n, 3)),
-            self.q_measured, self.qdot + noise.joint_velocity * rng.standard_normal(self.qdot.shape), **common)
+        quat, linvel_body, angvel_body, qdot = noise.apply(rng, quat, linvel_body, angvel_body, self.qdot)
+        actor = build_observation(self.layout, pos, quat, linvel_body, angvel_body, self.q_measured, qdot, **common)
         critic = np.concatenate([clean, self.friction[:, None].astype(np.float32)], axis=1)
         return actor, critic
 
