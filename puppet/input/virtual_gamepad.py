@@ -138,12 +138,6 @@ class VirtualGamepad:
 
         self._post_touch(pygame.CONTROLLERTOUCHPADDOWN, pad, finger, x, y, pressure)
 
-    def move_touch(self, pad: int, x: float, y: float, finger: int = 0,
-                   pressure: float = 1.0) -> None:
-        import pygame
-
-        self._post_touch(pygame.CONTROLLERTOUCHPADMOTION, pad, finger, x, y, pressure)
-
     def lift(self, pad: int, finger: int = 0) -> None:
         """Lift a finger from trackpad ``pad``."""
         import pygame

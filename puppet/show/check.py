@@ -114,11 +114,6 @@ def check_file(path: Path, kind: str | None = None) -> tuple[str | None, list[Sh
                             "puppet-clip/1 or puppet-mapping/1 (or use --kind)")]
 
 
-def check_files(paths: list[Path], kind: str | None = None) -> dict[Path, list[ShowIssue]]:
-    """Problems per file, in the order given."""
-    return {p: check_file(p, kind)[1] for p in paths}
-
-
 def run(args: argparse.Namespace) -> int:
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # key names are checked with pygame
     paths = list(args.files) or default_files()

@@ -126,9 +126,5 @@ class ShowTimeline(InputSource):
         self._next_cue = max(self._next_cue, j)
         return out
 
-    def rewind(self) -> None:
-        """Start the cue events from the beginning again (frames are stateless)."""
-        self._next_cue = 0
-
     def finished(self, now: float) -> bool:
         return now + EPS >= self.show.duration

@@ -25,14 +25,6 @@ def split_field(field: str) -> tuple[str | int, ...]:
     return tuple(out)
 
 
-def join_field(path: tuple[str | int, ...]) -> str:
-    """Inverse of ``split_field``."""
-    out = ""
-    for p in path:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
-    return out
-
-
 class LineMap:
     """Field path -> 1-based line of the value (for a mapping entry: the line of its key)."""
 

@@ -66,9 +66,6 @@ class AudioEngine:
         """``full``, ``half``, ``mute`` or ``toggle`` (R3)."""
         self.mixer.level.set(level)
 
-    def toggle_level(self) -> str:
-        return self.mixer.level.toggle()
-
     def set_speeds(self, qdot: np.ndarray) -> None:
         """Joint velocities (rad/s), once per control tick, for the gear sound."""
         self.mixer.gear.set_speeds(qdot)
