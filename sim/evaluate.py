@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from puppet.control.modes import episodic_name, is_episodic
 from puppet.robot import POLICY_DT
 
 log = logging.getLogger("sim.evaluate")
@@ -110,7 +111,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
         t += DT
         sw = loop.switcher
         if task not in ("standing", "walking"):
-            started = started or sw.mode.startswith("episodic:")
+            started = started or is_episodic(sw.mode)
             if started and sw.mode == "stand" and not finished:
                 finished, duration = True, t + 1.0
             if t > 30.0:  # never started or never ended
@@ -147,7 +148,7 @@ def _reference(task: str):
             return standing.evaluate(frame, sw.stand_command[None]).q[0]
         if sw.mode == "walk" and walking is not None:
             return walking.evaluate(frame, np.array([sw.phase]), sw.walk_command[None])[0].q[0]
-        if sw.mode.startswith("episodic:") and motion is not None:
+        if is_episodic(sw.mode) and motion is not None:
             return motion.evaluate(frame, np.array([sw.phase])).q[0]
         return None
 
@@ -199,7 +200,7 @@ def main(argv=None) -> None:
     from puppet.policy.library import PolicyLibrary
 
     library = PolicyLibrary.load(a.policies)
-    available = [{"stand": "standing", "walk": "walking"}.get(m, m.removeprefix("episodic:"))
+    available = [{"stand": "standing", "walk": "walking"}.get(m, episodic_name(m))
                  for m in library.modes]
     tasks = a.only or available
     missing = [t for t in tasks if t not in available]

@@ -8,7 +8,7 @@ import yaml
 from puppet.animation import quat as Q
 from puppet.animation.clip import ClipError, load_clip, parse_clip
 from puppet.animation.library import CLIPS_DIR, ClipLibrary
-from puppet.animation.modes import EPISODIC_MOTIONS
+from puppet.control.modes import EPISODIC_MOTIONS
 from puppet.control import rotations
 
 

@@ -17,7 +17,7 @@ on it. Per tick:
    ranges, and the show command nu (ShowCommand).
 
 The engine requests modes; the onboard side decides and reports the active
-mode (``reported_mode``, one of ``puppet.animation.modes.REPORTED_MODES``).
+mode (``reported_mode``, one of ``puppet.control.modes.REPORTED_MODES``).
 During an episodic motion there is no user input (motion stop excepted)
 until the onboard side reports that it has ended.
 """
@@ -37,7 +37,7 @@ from puppet.animation.clip import N_SHOW, NECK, POS, QUAT, SHOW_CHANNELS, STATE_
 from puppet.animation.head import Configuration, HeadChain
 from puppet.animation.joystick import JoystickConfig, JoystickLayer, Velocity
 from puppet.animation.library import ClipLibrary
-from puppet.animation.modes import (
+from puppet.control.modes import (
     EPISODIC_MOTIONS, EPISODIC_PREFIX, REPORTED_MODES, REQUEST_HOMING, REQUEST_MOTION_STOP,
     REQUEST_STAND, REQUEST_WALK_START, REQUEST_WALK_STOP,
 )

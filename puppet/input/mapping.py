@@ -153,7 +153,7 @@ class _Loader:
         kind, _, arg = name.partition(":")
         if kind in PARAM_ACTIONS and arg:
             if kind == "episodic":
-                from puppet.animation.modes import EPISODIC_MOTIONS
+                from puppet.control.modes import EPISODIC_MOTIONS
 
                 if arg not in EPISODIC_MOTIONS:
                     raise self.fail(key, f"unknown episodic motion {arg!r}; valid: "

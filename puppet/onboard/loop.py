@@ -40,6 +40,7 @@ from puppet.policy.policy import NonFiniteAction, NonFiniteObservation
 from puppet.robot import LOWLEVEL_RATE_HZ, SUBSTEPS
 from puppet.transport.messages import (AudioMsg, CueMsg, HeartbeatMsg, InputMsg, Message,
                                        PolicyMsg, ShowMsg)
+from puppet.control.modes import episodic_mode
 
 log = logging.getLogger(__name__)
 
@@ -151,7 +152,7 @@ class OnboardLoop:
             return
         self.switcher.set_commands(msg.stand, msg.walk)
         self._walk_until = None
-        mode = msg.mode if msg.mode != "episodic" else f"episodic:{msg.motion}"
+        mode = msg.mode if msg.mode != "episodic" else episodic_mode(msg.motion)
         self._request(mode)
 
     def _cue(self, msg: CueMsg, now: float) -> None:
@@ -172,7 +173,7 @@ class OnboardLoop:
             self._walk_until = None if msg.duration is None else now + msg.duration
             self._request("walk")
         elif msg.cue == "episodic":
-            self._request(f"episodic:{msg.name}", event=True)
+            self._request(episodic_mode(msg.name), event=True)
         else:  # "clip": animation clips play in the animation engine, not onboard
             log.info("cue %r (%s) is for the animation engine; ignored onboard", msg.cue, msg.name)
 

@@ -36,6 +36,7 @@ from puppet.onboard.backend import RobotState
 from puppet.policy.library import PolicyLibrary
 from puppet.policy.policy import Policy
 from puppet.robot import POLICY_DT, ROBOT
+from puppet.control.modes import is_episodic
 
 log = logging.getLogger(__name__)
 
@@ -108,7 +109,7 @@ class Switcher:
         to start it again."""
         if mode not in self.library:
             raise UnavailableMode(self.library.missing(mode))
-        if mode.startswith("episodic:") and mode == self._last_request and not event:
+        if is_episodic(mode) and mode == self._last_request and not event:
             return  # held: the motion has been started for this request already
         self._last_request = mode
         self.requested = mode
@@ -134,7 +135,7 @@ class Switcher:
     def update(self) -> None:
         """Apply the switching rules to the pending request (start of a tick)."""
         want, mode = self.requested, self.mode
-        if mode.startswith("episodic:"):
+        if is_episodic(mode):
             if self.phase >= 1.0:
                 self._switch("stand")
                 self.requested = "stand"
@@ -147,7 +148,7 @@ class Switcher:
         if mode == "walk" and not self.in_double_support():
             return  # wait for both feet to be down
         self._switch(want)
-        if want.startswith("episodic:"):
+        if is_episodic(want):
             self.requested = "stand"  # after the motion, stand unless asked otherwise
 
     def _switch(self, mode: str) -> None:

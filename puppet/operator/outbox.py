@@ -47,7 +47,7 @@ from typing import Sequence
 import numpy as np
 
 from puppet.animation.engine import AudioCue, EngineOutput
-from puppet.animation.modes import (EPISODIC_PREFIX, REQUEST_HOMING, REQUEST_MOTION_STOP,
+from puppet.control.modes import (EPISODIC_PREFIX, REQUEST_HOMING, REQUEST_MOTION_STOP,
                                     REQUEST_STAND, REQUEST_WALK_START, REQUEST_WALK_STOP)
 from puppet.robot import ROBOT
 from puppet.transport.messages import AudioMsg, Message, PolicyMsg, ShowMsg

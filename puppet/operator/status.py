@@ -20,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from puppet.animation.engine import Diagnostics
-from puppet.animation.modes import EPISODIC_PREFIX, REPORTED_MODES
+from puppet.control.modes import EPISODIC_PREFIX, REPORTED_MODES
 from puppet.robot import POLICY_RATE_HZ, ROBOT
 from puppet.transport.messages import StateMsg
 

@@ -36,6 +36,7 @@ from puppet.control import phase as phase_features
 from puppet.control.observation import COMMAND_TYPES, KINDS, ObservationLayout
 from puppet.control.phase import PhaseRateTable
 from puppet.robot import FILTER_CUTOFF_HZ, LOWLEVEL_RATE_HZ, POLICY_RATE_HZ, ROBOT, RobotDescription
+from puppet.control.modes import episodic_mode
 
 SCHEMA_VERSION = 1
 PREFIX = "puppet."
@@ -252,7 +253,7 @@ class PolicyMetadata:
     @property
     def mode(self) -> str:
         """The switcher's name for this policy: stand, walk or episodic:<name>."""
-        return {"perpetual": "stand", "periodic": "walk"}.get(self.kind, f"episodic:{self.name}")
+        return {"perpetual": "stand", "periodic": "walk"}.get(self.kind, episodic_mode(self.name))
 
     def command_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(lower, upper, default) of the trained command ranges; empty for episodic."""

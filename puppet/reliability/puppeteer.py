@@ -44,6 +44,7 @@ from puppet.input.frame import AXES, BUTTONS, PADDLES, InputFrame
 from puppet.input.mapping import TOUCH_INPUTS, AxisBinding, Binding, ButtonMap
 from puppet.operator.outbox import ROBOT_ON
 from puppet.show.timeline import quadrant_touch
+from puppet.control.modes import is_episodic
 
 SHORT_PRESS_S = 0.1
 FADE_S = 0.5  # axis sweeps fade in and out over this long; walk segments ramp over it
@@ -93,7 +94,7 @@ class RandomPuppeteer:
                 by_action.setdefault(b.action, b)
         self._by_action = by_action
         self._clip_bindings = [b for a, b in by_action.items() if a.startswith("clip:")]
-        self._episodic_bindings = [b for a, b in by_action.items() if a.startswith("episodic:")]
+        self._episodic_bindings = [b for a, b in by_action.items() if is_episodic(a)]
         others = ("lamp_toggle", "background_on", "cancel", "tuck", "audio_level")
         self._other_bindings = [b for a, b in by_action.items()
                         if a in others or a.startswith("audio:")]

@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass, replace
 
 from puppet.animation.engine import AnimationEngine, EngineOutput
-from puppet.animation.modes import REQUEST_WALK_START, REQUEST_WALK_STOP
+from puppet.control.modes import REQUEST_WALK_START, REQUEST_WALK_STOP, episodic_mode
 from puppet.control.commands import ShowCommand
 from puppet.input.frame import InputFrame
 from puppet.input.gestures import Intents, Mapper
@@ -105,7 +105,7 @@ class CueDriver:
             if isinstance(cue, ClipCue):
                 self._mapper.pending.append(f"clip:{cue.name}")
             elif isinstance(cue, EpisodicCue):
-                self._mapper.pending.append(f"episodic:{cue.name}")
+                self._mapper.pending.append(episodic_mode(cue.name))
             elif isinstance(cue, StandCue):
                 self._walk = None
                 self._mapper.pending.append("stand")

@@ -31,7 +31,7 @@ from typing import Any, Union
 
 import yaml
 
-from puppet.animation.modes import EPISODIC_MOTIONS
+from puppet.control.modes import EPISODIC_MOTIONS
 from puppet.control.commands import ShowCommand, WalkCommand
 from puppet.input.frame import AXES, BUTTONS, KEY_PREFIX, PADDLES
 from puppet.input.mapping import TOUCH_INPUTS, ButtonMap, MappingError, load_mapping

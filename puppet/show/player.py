@@ -41,7 +41,7 @@ import numpy as np
 
 from puppet.animation.engine import AnimationEngine
 from puppet.animation.library import ClipLibrary
-from puppet.animation.modes import EPISODIC_MOTIONS
+from puppet.control.modes import EPISODIC_MOTIONS, episodic_mode
 from puppet.clock import SimClock
 from puppet.input.frame import InputFrame
 from puppet.operator.outbox import ROBOT_ON, Outbox, Sent
@@ -59,7 +59,7 @@ log = logging.getLogger(__name__)
 DT = POLICY_DT
 PROGRESS_EVERY_S = 5.0  # simulated seconds between progress lines
 SHOW_CHECK_EVERY_S = 1.0  # simulated seconds between looks at the show file
-ALL_MODES = ("stand", "walk", *(f"episodic:{m}" for m in EPISODIC_MOTIONS))
+ALL_MODES = ("stand", "walk", *(episodic_mode(m) for m in EPISODIC_MOTIONS))
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import numpy as np
 
 from puppet.robot import ROBOT
 from puppet.transport.messages import StateMsg
+from puppet.control.modes import is_episodic
 
 HONOUR_TIMEOUT_S = 5.0  # a request not honoured within this long counts as unhonoured
 _LEGS = ROBOT.indices("leg")
@@ -40,7 +41,7 @@ def honoured(request: str, policy: str) -> bool:
         return policy == "stand"
     if request == "motion_stop":
         return policy in ("stopping", "motion_stop")
-    if request.startswith("episodic:"):
+    if is_episodic(request):
         return policy == request
     return True  # homing and the like have no telemetry form
 

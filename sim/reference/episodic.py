@@ -35,11 +35,12 @@ from puppet.control.rotations import (angular_velocity, euler_zyx, matrix_to_qua
 from sim.reference.splines import GRAVITY, Curve
 from sim.reference.standing import StandingReference
 from sim.reference.state import RefState
+from puppet.control.modes import EPISODIC_MOTIONS
 from sim.envs.rewards import WEIGHTS
 from sim.reference.tables import Axis, build_table
 
 MOTIONS_DIR = Path(__file__).resolve().parents[1] / "motions"
-MOTION_IDS = ("happy_dance", "excited", "jump", "tantrum", "wave", "spin", "stomp", "bow")
+MOTION_IDS = EPISODIC_MOTIONS  # the operator's trackpad motions, one file each
 REWARD_TERMS = tuple(WEIGHTS)  # boost windows name terms of the reward table
 _GROUPS = {"torso": ("x", "y", "z", "roll", "pitch", "yaw"),
            "left_foot": ("x", "y", "z", "yaw"), "right_foot": ("x", "y", "z", "yaw")}

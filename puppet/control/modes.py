@@ -1,4 +1,5 @@
-"""Names shared by the engine and the onboard side: mode requests, reported modes, episodic motions.
+"""Names shared by the engine, the onboard side and the tools: mode requests, reported modes,
+episodic motions.
 
 The engine only *requests* a mode; the onboard policy switcher decides when
 the switch happens (for example at double support) and reports the active
@@ -24,8 +25,15 @@ EPISODIC_PREFIX = "episodic:"
 REPORTED_MODES: tuple[str, ...] = ("startup", "homing", "stand", "walk", "episodic", "motion_stop")
 
 
-def episodic_request(name: str) -> str:
-    """The request string for episodic motion ``name``; raises KeyError listing the valid names."""
-    if name not in EPISODIC_MOTIONS:
-        raise KeyError(f"unknown episodic motion {name!r}; valid: {', '.join(EPISODIC_MOTIONS)}")
+def episodic_mode(name: str) -> str:
+    """The mode (and request) string of episodic motion ``name``: "episodic:<name>"."""
     return EPISODIC_PREFIX + name
+
+
+def is_episodic(mode: str) -> bool:
+    return mode.startswith(EPISODIC_PREFIX)
+
+
+def episodic_name(mode: str) -> str:
+    """The motion id of an episodic mode string ("episodic:jump" -> "jump")."""
+    return mode.removeprefix(EPISODIC_PREFIX)
