@@ -21,6 +21,13 @@ REQUEST_MOTION_STOP = "motion_stop"
 REQUEST_HOMING = "homing"
 EPISODIC_PREFIX = "episodic:"
 
+# The onboard safety's frozen states, reported in telemetry's ``policy`` field in place of a
+# policy mode (puppet.onboard.safety.SafetyState takes its values from here).
+FROZEN_STARTUP = "startup"
+FROZEN_MOTION_STOP = "motion_stop"
+FROZEN_FALL = "fall"
+FROZEN_STATES: tuple[str, ...] = (FROZEN_STARTUP, FROZEN_MOTION_STOP, FROZEN_FALL)
+
 # Modes the onboard side reports as active.
 REPORTED_MODES: tuple[str, ...] = ("startup", "homing", "stand", "walk", "episodic", "motion_stop")
 

@@ -34,6 +34,7 @@ from enum import Enum
 
 import numpy as np
 
+from puppet.control.modes import FROZEN_FALL, FROZEN_MOTION_STOP, FROZEN_STARTUP
 from puppet.onboard.backend import RobotState
 from puppet.robot import ROBOT
 
@@ -41,12 +42,12 @@ log = logging.getLogger(__name__)
 
 
 class SafetyState(str, Enum):
-    STARTUP = "startup"
+    STARTUP = FROZEN_STARTUP
     ACTIVE = "active"
     LINK_LOSS = "link_loss"
     STOPPING = "stopping"
-    STOPPED = "motion_stop"
-    FALLEN = "fall"
+    STOPPED = FROZEN_MOTION_STOP
+    FALLEN = FROZEN_FALL
 
 
 POLICY_STATES = (SafetyState.ACTIVE, SafetyState.LINK_LOSS, SafetyState.STOPPING)

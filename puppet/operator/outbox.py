@@ -49,6 +49,7 @@ import numpy as np
 from puppet.animation.engine import AudioCue, EngineOutput
 from puppet.control.modes import (EPISODIC_PREFIX, REQUEST_HOMING, REQUEST_MOTION_STOP,
                                     REQUEST_STAND, REQUEST_WALK_START, REQUEST_WALK_STOP)
+from puppet.control.modes import FROZEN_FALL, FROZEN_MOTION_STOP, FROZEN_STARTUP
 from puppet.robot import ROBOT
 from puppet.transport.messages import AudioMsg, Message, PolicyMsg, ShowMsg
 
@@ -60,8 +61,8 @@ BUTTON_REQUESTS = (ROBOT_ON, ROBOT_OFF)
 
 HOMED_TOL_RAD = 0.08  # joints this close to the default pose count as homed
 HOMING_TIMEOUT_S = 12.0  # resume anyway after this long (the onboard homes at 0.25 rad/s)
-FROZEN_POLICIES = ("startup", "motion_stop")  # telemetry policies in which homing is allowed
-FALL_POLICY = "fall"
+FROZEN_POLICIES = (FROZEN_STARTUP, FROZEN_MOTION_STOP)  # telemetry policies in which homing is allowed
+FALL_POLICY = FROZEN_FALL
 FLAG_HOLD_TICKS = 5  # request flags are repeated this many messages (0.1 s at 50 Hz)
 
 # The engine's audio levels -> the protocol's.

@@ -20,7 +20,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 from puppet.animation.engine import Diagnostics
-from puppet.control.modes import EPISODIC_PREFIX, REPORTED_MODES
+from puppet.control.modes import EPISODIC_PREFIX, FROZEN_FALL, FROZEN_MOTION_STOP, REPORTED_MODES
 from puppet.robot import POLICY_RATE_HZ, ROBOT
 from puppet.transport.messages import StateMsg
 
@@ -33,7 +33,7 @@ TEMP_WARN_C = 70.0  # motor temperature levels for colouring (deg C)
 TEMP_HOT_C = 85.0
 
 # Safety states the onboard side may report as its policy; the engine's view of each.
-_SAFETY_MODES = {"link_loss": "motion_stop", "fall": "motion_stop", "policy_error": "motion_stop"}
+_SAFETY_MODES = {"link_loss": FROZEN_MOTION_STOP, FROZEN_FALL: FROZEN_MOTION_STOP, "policy_error": FROZEN_MOTION_STOP}
 
 
 def reported_mode(policy: str | None) -> str:

@@ -44,13 +44,13 @@ from puppet.input.frame import AXES, BUTTONS, PADDLES, InputFrame
 from puppet.input.mapping import TOUCH_INPUTS, AxisBinding, Binding, ButtonMap
 from puppet.operator.outbox import ROBOT_ON
 from puppet.show.timeline import quadrant_touch
-from puppet.control.modes import is_episodic
+from puppet.control.modes import FROZEN_STATES, is_episodic
 
 SHORT_PRESS_S = 0.1
 FADE_S = 0.5  # axis sweeps fade in and out over this long; walk segments ramp over it
 WEIGHTS = {"sweep": 0.3, "clip": 0.2, "walk": 0.25, "episodic": 0.1, "motion_stop": 0.05,
            "other": 0.1}
-FROZEN = ("startup", "motion_stop", "fall")
+FROZEN = FROZEN_STATES
 # Walking: the posture axes steer (forward and turn on the left stick, lateral on the triggers).
 WALK_AXES = ("posture_pitch", "posture_yaw", "posture_roll")
 HANDS_OFF = ("robot_on", "wait", "motion_stop")  # activities that expect a frozen robot

@@ -44,6 +44,7 @@ from puppet.reliability.puppeteer import RandomPuppeteer
 from puppet.robot import POLICY_DT
 from puppet.show.player import IgnoredActions, policy_summary
 from puppet.show.report import ReportBuilder
+from puppet.control.modes import FROZEN_FALL
 
 log = logging.getLogger(__name__)
 
@@ -201,7 +202,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             builder.observe(t, state, out.requests)
             per_policy[state.policy] += 1
             clamps.observe(loop)
-            if state.policy == "fall" and fallen_at is None:
+            if state.policy == FROZEN_FALL and fallen_at is None:
                 fallen_at = t
                 was = loop.switcher.mode  # the policy acting when it fell
                 falls.append({"t_s": round(t, 2), "policy": was, "activity": puppeteer.activity})

@@ -26,7 +26,7 @@ import numpy as np
 
 from puppet.robot import ROBOT
 from puppet.transport.messages import StateMsg
-from puppet.control.modes import is_episodic
+from puppet.control.modes import FROZEN_FALL, is_episodic
 
 HONOUR_TIMEOUT_S = 5.0  # a request not honoured within this long counts as unhonoured
 _LEGS = ROBOT.indices("leg")
@@ -84,7 +84,7 @@ class ReportBuilder:
             if self._timeline:
                 self._timeline[-1][1] = t
             self._timeline.append([t, t, policy])
-        fallen = policy == "fall" or "fall" in state.faults
+        fallen = policy == FROZEN_FALL or FROZEN_FALL in state.faults
         if fallen and not self._fallen:
             self._falls.append(round(t, 3))
         self._fallen = fallen
