@@ -117,3 +117,19 @@ def test_training_and_runtime_advance_the_walk_phase_with_the_same_table():
     names = task.command_type.names()
     np.testing.assert_allclose(task.phase_rate(cmd),
                                shipped.evaluate(cmd[:, [names.index(a) for a in shipped.axes]]))
+
+
+def test_commands_sweep_towards_new_targets_at_a_bounded_rate(standing_env):
+    env = standing_env
+    from puppet.control.commands import StandCommand
+
+    env.command[:] = StandCommand.lower()
+    env.command_target[:] = StandCommand.upper()
+    env.command_timer[:] = 100.0
+    env._advance_task()
+    step = (StandCommand.upper() - StandCommand.lower()) / env.cfg.command_sweep_seconds * 0.02
+    np.testing.assert_allclose(env.command, np.broadcast_to(StandCommand.lower() + step, env.command.shape))
+    for _ in range(60):
+        env._advance_task()
+    # A full sweep within 1 s.
+    np.testing.assert_allclose(env.command, np.broadcast_to(StandCommand.upper(), env.command.shape))

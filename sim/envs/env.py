@@ -50,6 +50,11 @@ class EnvConfig:
     max_orientation_error: float = 0.8  # rad
     init_joint_noise: float = 0.03  # rad, on reference state initialisation
     action_clip: float = 4.0
+    # Commands move towards each new random target at a bounded rate (a full-range sweep
+    # takes this long), as the animation engine's blended output does at runtime, instead
+    # of jumping: the head servos cannot follow a 2 rad step, and the paper's neck weight
+    # (100) would drown every other term while they try.
+    command_sweep_seconds: float = 1.0
     # The weighted reward sum is multiplied by the policy period, as legged_gym does: a
     # uniform scale that leaves the optimal policy unchanged but keeps value targets small
     # (about 0.4 per step instead of 20), which the critic learns far more easily.
@@ -91,6 +96,10 @@ class PuppetEnv:
         self.path_frame = np.zeros((n, 3))
         self.phase = np.zeros(n)
         self.command = np.zeros((n, task.command_size))
+        self.command_target = np.zeros((n, task.command_size))
+        ctype = task.command_type
+        self._command_rate = (np.zeros(0) if ctype is None else
+                              (ctype.upper() - ctype.lower()) / self.cfg.command_sweep_seconds)
         self.command_scale = 1.0  # curriculum: commands are drawn this fraction of the way out
         self.command_timer = np.zeros(n)
         self.ref = None
@@ -117,7 +126,7 @@ class PuppetEnv:
         if ids.size == 0:
             return
         rng, task, n = self.rng, self.task, ids.size
-        self.command[ids] = self._sample_commands(n)
+        self.command[ids] = self.command_target[ids] = self._sample_commands(n)
         self.command_timer[ids] = task.sample_command_hold(rng, n)
         self.phase[ids] = task.initial_phase(rng, n)
         frame = np.zeros((n, 3))
@@ -207,6 +216,10 @@ class PuppetEnv:
         self.reset(reset_ids)
         return self.observations(), reward * cfg.reward_scale, terminated, timeout, info
 
+    def _move_commands(self) -> None:
+        step = self._command_rate * DT
+        self.command += np.clip(self.command_target - self.command, -step, step)
+
     def _sample_commands(self, n: int) -> np.ndarray:
         cmd = self.task.sample_commands(self.rng, n)
         if self.task.command_type is None or self.command_scale >= 1.0:
@@ -218,8 +231,9 @@ class PuppetEnv:
         self.command_timer -= DT
         resample = np.nonzero(self.command_timer <= 0)[0]
         if resample.size:
-            self.command[resample] = self._sample_commands(resample.size)
+            self.command_target[resample] = self._sample_commands(resample.size)
             self.command_timer[resample] = self.task.sample_command_hold(self.rng, resample.size)
+        self._move_commands()
         pos, quat, _, _ = self.torso()
         kind, task = self.task.kind, self.task
         feet = None
