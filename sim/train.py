@@ -53,7 +53,10 @@ class TrainConfig:
     budget_minutes: float = 0.0  # 0: no wall-clock budget
     save_every: int = 25
     curriculum_iterations: int = 1500  # disturbances ramp in linearly over these (paper)
-    command_curriculum_iterations: int = 400  # command ranges widen from 10 % to 100 % over these
+    # Command curriculum: commands are drawn this fraction of the way out from their defaults,
+    # widened while episodes run long and few steps score zero, narrowed when most do.
+    command_scale_start: float = 0.1
+    command_scale_step: float = 0.02
     seed: int = 0
     num_threads: int = 2
     checkpoint_dir: str = ""  # default runs/<task>
@@ -132,10 +135,21 @@ class Trainer:
         self.alg = PPO.construct_algorithm(self.vec.get_observations(), self.vec, self.rsl_cfg, "cpu")
         self.iteration = 0
         self.samples = 0
+        self.command_scale = cfg.command_scale_start
         self.wall_seconds = 0.0
         self.dir = cfg.run_dir()
         self.dir.mkdir(parents=True, exist_ok=True)
         self._stop = False
+
+    def _adapt_commands(self, lengths: list[int], zero_reward: float) -> None:
+        """Widen the command ranges while the policy copes (long episodes, few zero-reward
+        steps), narrow them when most steps score zero; between 10 % and 100 %."""
+        long_enough = bool(lengths) and np.mean(lengths) >= 0.8 * self.env.max_episode_length
+        step = self.cfg.command_scale_step
+        if long_enough and zero_reward < 0.3:
+            self.command_scale = min(1.0, self.command_scale + step)
+        elif zero_reward > 0.6:
+            self.command_scale = max(self.cfg.command_scale_start, self.command_scale - step)
 
     # -- checkpoints ----------------------------------------------------------------------
     @property
@@ -145,6 +159,7 @@ class Trainer:
     def save(self) -> None:
         state = self.alg.save()
         state.update(iteration=self.iteration, samples=self.samples, wall_seconds=self.wall_seconds,
+                     command_scale=self.command_scale,
                      config=dataclasses.asdict(self.cfg), commit=git_commit())
         tmp = self.checkpoint_path.with_suffix(".tmp")
         torch.save(state, tmp)
@@ -167,6 +182,7 @@ class Trainer:
         self.iteration = state["iteration"]
         self.samples = state["samples"]
         self.wall_seconds = state["wall_seconds"]
+        self.command_scale = state.get("command_scale", self.cfg.command_scale_start)
         return True
 
     # -- loop -----------------------------------------------------------------------------
@@ -187,9 +203,9 @@ class Trainer:
                 t0 = time.time()
                 if self.env.disturbances:
                     self.env.disturbances.scale = min(1.0, self.iteration / max(1, cfg.curriculum_iterations))
-                self.env.command_scale = min(1.0, 0.1 + 0.9 * self.iteration / max(1, cfg.command_curriculum_iterations))
+                self.env.command_scale = self.command_scale
                 terms: dict[str, float] = {}
-                fell = 0.0
+                fell = zero_reward = 0.0
                 with torch.inference_mode():
                     for _ in range(cfg.steps_per_env):
                         lengths_before = self.env.episode_length.copy()
@@ -203,6 +219,7 @@ class Trainer:
                         episode_reward[done] = 0.0
                         info = extras["info"]
                         fell += info["fell"] / cfg.steps_per_env
+                        zero_reward += info["zero_reward"] / cfg.steps_per_env
                         for k, v in info["terms"].items():
                             terms[k] = terms.get(k, 0.0) + v / cfg.steps_per_env
                     self.alg.compute_returns(obs)
@@ -213,13 +230,15 @@ class Trainer:
                 elapsed = time.time() - t0
                 self.wall_seconds += elapsed
                 finished_rewards, finished_lengths = finished_rewards[-200:], finished_lengths[-200:]
+                self._adapt_commands(finished_lengths, zero_reward)
                 record = {
                     "iteration": self.iteration, "samples": self.samples, "wall_s": round(self.wall_seconds, 1),
                     "steps_per_s": round(cfg.num_envs * cfg.steps_per_env / elapsed),
                     "collect_s": round(collect, 2), "update_s": round(elapsed - collect, 2),
                     "episode_reward": float(np.mean(finished_rewards)) if finished_rewards else None,
                     "episode_length": float(np.mean(finished_lengths)) if finished_lengths else None,
-                    "fall_rate_per_step": fell, "learning_rate": float(self.alg.learning_rate),
+                    "fall_rate_per_step": fell, "zero_reward_fraction": round(zero_reward, 3),
+                    "command_scale": round(self.command_scale, 3), "learning_rate": float(self.alg.learning_rate),
                     "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
                         self.alg.get_policy().distribution, "std") else None,
                     "losses": {k: float(v) for k, v in losses.items()},
@@ -227,10 +246,10 @@ class Trainer:
                 }
                 logf.write(json.dumps(record) + "\n")
                 logf.flush()
-                log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  fall %.4f  lr %.1e",
-                         self.iteration, self.samples / 1e6, record["steps_per_s"],
+                log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  zero %.2f  "
+                         "cmd %.2f  lr %.1e", self.iteration, self.samples / 1e6, record["steps_per_s"],
                          sum(terms.values()), record["episode_length"] and round(record["episode_length"]),
-                         fell, record["learning_rate"])
+                         zero_reward, self.command_scale, record["learning_rate"])
                 if self.iteration % cfg.save_every == 0:
                     self.save()
                 if time.time() - start_wall > budget:

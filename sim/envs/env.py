@@ -211,7 +211,8 @@ class PuppetEnv:
 
         self.action_prev2 = self.action_prev1
         self.action_prev1 = a
-        info = {"terms": terms, "fell": float(fell.mean()), "deviated": float(deviated.mean())}
+        info = {"terms": terms, "fell": float(fell.mean()), "deviated": float(deviated.mean()),
+                "zero_reward": float((reward <= 0.0).mean())}
         reset_ids = np.nonzero(done)[0]
         self.reset(reset_ids)
         return self.observations(), reward * cfg.reward_scale, terminated, timeout, info
