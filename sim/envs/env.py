@@ -55,6 +55,10 @@ class EnvConfig:
     # of jumping: the head servos cannot follow a 2 rad step, and the paper's neck weight
     # (100) would drown every other term while they try.
     command_sweep_seconds: float = 1.0
+    # Added to the paper's survival weight (20) while the policy is young: with the neck
+    # weight of 100, a poorly tracking policy's step reward is below zero and the zero clip
+    # then hides every gradient; a larger survival term keeps most steps above zero.
+    extra_survival: float = 30.0
     # The weighted reward sum is multiplied by the policy period, as legged_gym does: a
     # uniform scale that leaves the optimal policy unchanged but keeps value targets small
     # (about 0.4 per step instead of 20), which the critic learns far more easily.
@@ -197,7 +201,9 @@ class PuppetEnv:
         contact = np.stack([ph.sensor("left_foot_touch")[:, 0], ph.sensor("right_foot_touch")[:, 0]], 1) > 0
         reward, terms = weighted_reward(RewardInputs(
             pos, quat, linvel, angvel, self.q, self.qdot, qddot, self.tau, contact,
-            a, self.action_prev1, self.action_prev2, ref, self.phase), self.task.boosts)
+            a, self.action_prev1, self.action_prev2, ref, self.phase), self.task.boosts, clip_negative=False)
+        reward = np.maximum(reward + cfg.extra_survival, 0.0)  # see EnvConfig.extra_survival
+        terms["extra_survival"] = cfg.extra_survival
 
         fell = ((ph.sensor("torso_ground")[:, 0] > 0) | (ph.sensor("head_ground")[:, 0] > 0)
                 | (ph.sensor("head_torso")[:, 0] > 0))
