@@ -8,8 +8,10 @@ safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
 the paper's small disturbances on (short/small and long/small categories),
 commanded in-process the way the operator would:
 
-- standing: 60 s under random StandCommands over the full ranges, a new one every 1-4 s;
+- standing: 60 s under random StandCommands over the full ranges, a new target every 1-4 s;
 - walking: 1 s standing, then 20 s of random WalkCommands over the full ranges (2-5 s each);
+  commands sweep towards each new target at the rate training uses (the engine's output
+  is blended, never a step);
 - episodic <name>: 1 s standing, the motion, then 1 s standing again.
 
 A trial fails when the robot falls (torso or head on the ground, or the
@@ -89,6 +91,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
     vel_errors: list[float] = []
     reference = _reference(task)
     t, hold, stand, walk = 0.0, 0.0, StandCommand(), WalkCommand()
+    stand_target, walk_target = stand.to_array(), walk.to_array()
     lead_in = 0.0 if task == "standing" else 1.0
     duration = {"standing": 60.0, "walking": 21.0}.get(task)
     started = finished = False
@@ -97,15 +100,18 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
             break
         if t >= hold and t >= lead_in:
             if task == "standing":
-                stand = StandCommand.from_array(rng.uniform(StandCommand.lower(), StandCommand.upper()))
+                stand_target = rng.uniform(StandCommand.lower(), StandCommand.upper())
                 hold = t + rng.uniform(1.0, 4.0)
             elif task == "walking":
-                walk = WalkCommand.from_array(rng.uniform(WalkCommand.lower(), WalkCommand.upper()))
+                walk_target = rng.uniform(WalkCommand.lower(), WalkCommand.upper())
                 hold = t + rng.uniform(2.0, 5.0)
         if task in ("standing", "walking"):
             mode, motion = ("walk" if task == "walking" and t >= lead_in else "stand"), None
         else:
             mode, motion = ("episodic", task) if t >= lead_in and not started else ("stand", None)
+        # Commands sweep towards their targets as the engine's blended output (and training) do.
+        stand = StandCommand.from_array(_sweep(stand.to_array(), stand_target, StandCommand))
+        walk = WalkCommand.from_array(_sweep(walk.to_array(), walk_target, WalkCommand))
         port.send(PolicyMsg(mode=mode, motion=motion, stand=stand, walk=walk))
         loop.tick()
         t += DT
@@ -130,6 +136,14 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
     loop.close()
     return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
                  float(np.mean(vel_errors)) if vel_errors else None)
+
+
+def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
+    """One policy period of a command moving towards ``target`` at the training sweep rate."""
+    from sim.envs.env import EnvConfig
+
+    step = (ctype.upper() - ctype.lower()) / EnvConfig.command_sweep_seconds * DT
+    return current + np.clip(target - current, -step, step)
 
 
 def _reference(task: str):
