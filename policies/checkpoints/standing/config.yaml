@@ -8,10 +8,11 @@ hidden:
 learning_rate: 0.0001
 init_std: 0.25
 iterations: 100000
-budget_minutes: 80.0
+budget_minutes: 36.0
 save_every: 10
 curriculum_iterations: 1500
-command_curriculum_iterations: 400
+command_scale_start: 0.1
+command_scale_step: 0.02
 seed: 0
 num_threads: 2
 checkpoint_dir: policies/checkpoints/standing
