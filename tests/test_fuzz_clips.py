@@ -21,7 +21,7 @@ import pytest
 import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_fuzz_common import (FUZZ, HOSTILE_TEXTS, assert_names_file_field_reason, dump,
+from test_fuzz_common import (write, FUZZ, HOSTILE_TEXTS, assert_names_file_field_reason, dump,
                               mutations, text_edits)
 
 from puppet.animation.clip import STATE_SIZE, Clip, ClipError, load_clip
@@ -63,11 +63,6 @@ def load_or_refuse(path: Path) -> Clip | None:
     check_loaded(clip)
     return clip
 
-
-def write(folder: Path, name: str, text: str | bytes) -> Path:
-    path = folder / f"{name}.yaml"
-    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
-    return path
 
 
 def test_every_shipped_clip_loads_and_samples():

@@ -136,3 +136,10 @@ HOSTILE_TEXTS = (
     "",
     "\ufeff",
 )
+
+
+def write(folder, name: str, text: str | bytes):
+    """Write ``text`` (str as UTF-8, or raw bytes) to ``folder/name.yaml``; the path."""
+    path = folder / f"{name}.yaml"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
+    return path

@@ -20,7 +20,7 @@ import pytest
 import yaml
 from hypothesis import given
 from hypothesis import strategies as st
-from test_fuzz_common import (FUZZ, HOSTILE_TEXTS, HUGE_INT, assert_names_file_field_reason, dump,
+from test_fuzz_common import (write, FUZZ, HOSTILE_TEXTS, HUGE_INT, assert_names_file_field_reason, dump,
                               mutations, text_edits)
 
 from puppet.input.frame import AXES, InputFrame, Touch
@@ -72,11 +72,6 @@ def load_or_refuse(path: Path) -> ButtonMap | None:
     check_loaded(bm)
     return bm
 
-
-def write(folder: Path, name: str, text: str | bytes) -> Path:
-    path = folder / f"{name}.yaml"
-    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
-    return path
 
 
 def test_every_shipped_map_loads_and_runs():

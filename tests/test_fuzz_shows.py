@@ -18,7 +18,7 @@ import pytest
 import yaml
 from hypothesis import given
 from hypothesis import strategies as st
-from test_fuzz_common import FUZZ, HOSTILE_TEXTS, HUGE_INT, dump, mutations, text_edits
+from test_fuzz_common import write, FUZZ, HOSTILE_TEXTS, HUGE_INT, dump, mutations, text_edits
 
 from puppet.show.format import SHOWS_DIR, Show, ShowError, clip_durations, load_show, sound_names
 from puppet.show.timeline import ShowTimeline
@@ -77,11 +77,6 @@ def load_or_refuse(path: Path) -> Show | None:
     check_loaded(show)
     return show
 
-
-def write(folder: Path, name: str, text: str | bytes) -> Path:
-    path = folder / f"{name}.yaml"
-    path.write_bytes(text if isinstance(text, bytes) else text.encode("utf-8"))
-    return path
 
 
 def test_the_seed_shows_load_and_play(folder):
