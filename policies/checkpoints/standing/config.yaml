@@ -5,10 +5,10 @@ hidden:
 - 256
 - 256
 - 256
-learning_rate: 0.0001
+learning_rate: 0.001
 init_std: 0.25
 iterations: 100000
-budget_minutes: 36.0
+budget_minutes: 16.0
 save_every: 10
 curriculum_iterations: 1500
 command_scale_start: 0.1
