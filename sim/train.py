@@ -60,6 +60,11 @@ class TrainConfig:
     seed: int = 0
     num_threads: int = 2
     checkpoint_dir: str = ""  # default runs/<task>
+    # Warm start (sim/warmstart.py): a fresh run's actor starts from this cloned network, and
+    # for the first critic_warmup_iterations only the critic learns, so that a random value
+    # function does not steer the actor away from a policy that already balances.
+    init_actor: str = ""
+    critic_warmup_iterations: int = 0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -185,6 +190,27 @@ class Trainer:
         self.command_scale = state.get("command_scale", self.cfg.command_scale_start)
         return True
 
+    def init_actor(self, path: Path | str) -> None:
+        """Start the actor's mean network from a sim.warmstart file."""
+        state = torch.load(path, weights_only=False)
+        if state.get("task") != self.cfg.task or tuple(state.get("hidden", ())) != tuple(self.cfg.hidden):
+            raise SystemExit(f"{path}: warm start for task={state.get('task')!r} hidden={state.get('hidden')!r} "
+                             f"does not match task={self.cfg.task!r} hidden={list(self.cfg.hidden)!r}")
+        self.alg.actor.mlp.load_state_dict(state["mlp_state_dict"])
+
+    def _set_actor_frozen(self, frozen: bool) -> None:
+        was_frozen = not next(self.alg.actor.parameters()).requires_grad
+        for p in self.alg.actor.parameters():
+            p.requires_grad_(not frozen)
+        # While frozen the KL is 0, which would drive the adaptive rate to its maximum: hold the
+        # configured rate for the critic. When the actor starts learning, start from the
+        # schedule's floor and let the KL rule raise it, so the first steps cannot wreck it.
+        rate = self.cfg.learning_rate if frozen else (1e-5 if was_frozen else None)
+        if rate is not None:
+            self.alg.learning_rate = rate
+            for group in self.alg.optimizer.param_groups:
+                group["lr"] = rate
+
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
@@ -197,7 +223,7 @@ class Trainer:
         episode_reward = np.zeros(self.env.num_envs)
         finished_rewards: list[float] = []
         finished_lengths: list[int] = []
-        logf = (self.dir / "log.jsonl").open("a")
+        logf = (self.dir / "log.jsonl").open("a" if self.iteration > 0 else "w")  # a fresh run starts a new log
         try:
             while self.iteration < cfg.iterations and not self._stop:
                 t0 = time.time()
@@ -224,6 +250,8 @@ class Trainer:
                             terms[k] = terms.get(k, 0.0) + v / cfg.steps_per_env
                     self.alg.compute_returns(obs)
                 collect = time.time() - t0
+                warming_up = self.iteration < cfg.critic_warmup_iterations
+                self._set_actor_frozen(warming_up)
                 losses, _ = self.alg.update()
                 self.iteration += 1
                 self.samples += cfg.num_envs * cfg.steps_per_env
@@ -279,6 +307,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--threads", type=int, default=d.num_threads, dest="num_threads")
     p.add_argument("--checkpoint-dir", default="", help="default runs/<task>")
     p.add_argument("--fresh", action="store_true", help="do not resume from an existing checkpoint")
+    p.add_argument("--init-std", type=float, default=d.init_std, help="initial action noise of a fresh actor")
+    p.add_argument("--init-actor", default="", help="fresh runs: start the actor from a sim.warmstart file")
+    p.add_argument("--critic-warmup", type=int, default=d.critic_warmup_iterations,
+                   dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
                    help="resume the actor only: fresh critic and optimiser (after a reward change)")
     a = p.parse_args(argv)
@@ -295,6 +327,9 @@ def main(argv=None) -> None:
     if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"]):
         log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
                  trainer.samples / 1e6)
+    elif cfg.init_actor:
+        trainer.init_actor(cfg.init_actor)
+        log.info("actor warm-started from %s", cfg.init_actor)
     trainer.train()
 
 

@@ -6,9 +6,9 @@ hidden:
 - 256
 - 256
 learning_rate: 0.001
-init_std: 0.25
+init_std: 0.1
 iterations: 100000
-budget_minutes: 16.0
+budget_minutes: 0.0
 save_every: 10
 curriculum_iterations: 1500
 command_scale_start: 0.1
@@ -16,3 +16,5 @@ command_scale_step: 0.02
 seed: 0
 num_threads: 2
 checkpoint_dir: policies/checkpoints/standing
+init_actor: policies/checkpoints/standing/warmstart.pt
+critic_warmup_iterations: 20

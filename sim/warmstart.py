@@ -1,0 +1,217 @@
+"""Behaviour-cloning warm start of the standing actor from a simple balance controller.
+
+    python -m sim.warmstart standing --out policies/checkpoints/standing/warmstart.pt
+    python -m sim.train standing --fresh --init-actor policies/checkpoints/standing/warmstart.pt
+
+Why: at the paper's PD gains (knee kP = 15 N m/rad) the knees sag by half a
+radian under the robot's weight and the two ankles together (2 x 10 N m/rad)
+are softer than the toppling stiffness of the body (about 45 N m/rad), so a
+robot that merely holds its reference pose sits down and tips over its toes
+within 0.6 s. PPO from a random actor spends most of a 2-core budget
+discovering that; the first session's 15M samples did not get past it.
+
+The controller here is the textbook answer: gravity feed-forward (the static
+joint torques at the standing pose, divided by kP, added to the setpoints),
+a proportional correction towards the reference, and a PD on torso pitch at
+both ankles. It keeps the twin standing for seconds under the paper's small
+disturbances. The actor is cloned from it with DAgger (the cloned policy
+drives, the controller labels the states it visits), then PPO trains that
+actor with the paper's rewards exactly as before: the warm start only
+chooses where the optimisation begins.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from puppet.control.lowlevel import target_to_action
+from puppet.control.rotations import box_minus
+from puppet.robot import ROBOT
+
+log = logging.getLogger("sim.warmstart")
+ANKLES = np.array([ROBOT.index("left_ankle"), ROBOT.index("right_ankle")])
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    posture: float = 0.7  # setpoint correction per rad of joint error
+    pitch: float = 2.0  # ankle setpoint per rad of torso pitch error
+    pitch_rate: float = 0.4  # ankle setpoint per rad/s of torso pitch rate
+    stiff_gain_scale: float = 8.0  # PD gain multiple used to find the static torques
+
+
+def gravity_feedforward(task, gains: ControllerGains = ControllerGains(), seconds: float = 2.0) -> np.ndarray:
+    """Setpoint offsets (J,) that make the PD torques hold the standing pose against gravity:
+    the mean joint torques of the twin held stiffly (``stiff_gain_scale`` x kP) at the
+    zero-command reference, divided by the nominal kP."""
+    from sim.envs.env import EnvConfig, PuppetEnv
+
+    env = PuppetEnv(task, EnvConfig(num_envs=1, randomize=False, disturbances=False, init_joint_noise=0.0))
+    try:
+        env.command_scale = 0.0
+        env.reset(np.arange(1))
+        env.actuators.gain_scale[:] = gains.stiff_gain_scale
+        ref, _ = task.reference(env.path_frame, env.phase, env.command)
+        steps = int(seconds / 0.02)
+        torques = []
+        for t in range(steps):
+            env.step(target_to_action(ref.q))
+            if t >= steps // 2:
+                torques.append(env.tau[0].copy())
+        return np.mean(torques, axis=0) / ROBOT.actuator_param("kp")
+    finally:
+        env.close()
+
+
+class BalanceController:
+    """Joint setpoints for standing from the true (privileged) state of a PuppetEnv."""
+
+    def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains()):
+        self.feedforward = feedforward
+        self.gains = gains
+
+    def __call__(self, env) -> np.ndarray:
+        """(N, J) policy actions for the environments' current state."""
+        g = self.gains
+        ref, _ = env.task.reference(env.path_frame, env.phase, env.command)
+        _, quat, _, _ = env.torso()
+        pitch = box_minus(quat, ref.torso_quat)[:, 1]  # body frame: +y tips the torso forward
+        pitch_rate = env.physics.qvel[:, 4]  # free joint angular velocity is in the body frame
+        setpoint = ref.q + self.feedforward + g.posture * (ref.q - env.q_measured)
+        setpoint[:, ANKLES] += (g.pitch * pitch + g.pitch_rate * pitch_rate)[:, None]
+        return target_to_action(setpoint)
+
+
+def collect(env, controller: BalanceController, policy=None, steps: int = 150,
+            action_noise: float = 0.05, rng: np.random.Generator | None = None):
+    """Roll out ``policy`` (or the controller when None) with exploration noise and return
+    (actor observations, controller actions, mean episode length in steps)."""
+    import torch
+
+    rng = rng if rng is not None else np.random.default_rng(0)
+    obs, _ = env.observations()
+    xs, ys, lengths = [], [], []
+    for _ in range(steps):
+        label = controller(env)
+        if policy is None:
+            act = label
+        else:
+            with torch.no_grad():
+                act = policy(torch.from_numpy(obs)).numpy()
+        act = act + rng.normal(0.0, action_noise, act.shape)
+        xs.append(obs.copy())
+        ys.append(label.astype(np.float32))
+        before = env.episode_length.copy()
+        (obs, _), _, terminated, timeout, _ = env.step(act)
+        lengths.extend((before[terminated | timeout] + 1).tolist())
+    lengths.extend(env.episode_length.tolist())  # episodes still running count with their length so far
+    return np.concatenate(xs), np.concatenate(ys), float(np.mean(lengths))
+
+
+def fit(mlp, x: np.ndarray, y: np.ndarray, epochs: int = 30, batch: int = 1024, lr: float = 1e-3) -> float:
+    """Least-squares regression of ``mlp`` on (x, y); returns the final mean squared error."""
+    import torch
+
+    opt = torch.optim.Adam(mlp.parameters(), lr=lr)
+    xt, yt = torch.from_numpy(x), torch.from_numpy(y)
+    n = xt.shape[0]
+    loss = torch.tensor(0.0)
+    for _ in range(epochs):
+        perm = torch.randperm(n)
+        for i in range(0, n, batch):
+            idx = perm[i:i + batch]
+            loss = torch.mean((mlp(xt[idx]) - yt[idx]) ** 2)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    with torch.no_grad():
+        return float(torch.mean((mlp(xt) - yt) ** 2))
+
+
+def build_actor_mlp(task_name: str, hidden: tuple[int, ...]):
+    """The actor network exactly as sim.train builds it (its ``mlp`` is what we clone into)."""
+    import torch
+    from rsl_rl.utils import resolve_class
+    from tensordict import TensorDict
+
+    from puppet.control.observation import ObservationLayout
+    from sim.export import task_kind
+    from sim.train import TrainConfig, rsl_config
+
+    cfg = TrainConfig(task=task_name, hidden=hidden)
+    actor_class, actor_cfg = resolve_class(rsl_config(cfg)["actor"])
+    size = ObservationLayout.for_kind(task_kind(task_name)).size
+    obs = TensorDict({"policy": torch.zeros(1, size)}, batch_size=[1])
+    return actor_class(obs, {"actor": ["policy"]}, "actor", ROBOT.num_joints, **actor_cfg).mlp
+
+
+def warm_start(task_name: str = "standing", *, num_envs: int = 256, rounds: int = 4, steps: int = 150,
+               hidden: tuple[int, ...] = (256, 256, 256), command_scale: float = 0.5,
+               disturbance_scale: float = 0.5, seed: int = 0, num_threads: int = 2):
+    """DAgger: round 0 the controller drives, later rounds the cloned actor does; every
+    visited state is labelled by the controller and the actor is refitted on all of them.
+    Returns (mlp, per-round report)."""
+    import torch
+
+    from sim.envs.env import EnvConfig, PuppetEnv
+    from sim.envs.tasks import make_task
+
+    torch.manual_seed(seed)
+    task = make_task(task_name)
+    controller = BalanceController(gravity_feedforward(task))
+    log.info("gravity feed-forward (rad): %s", np.round(controller.feedforward, 3).tolist())
+    env = PuppetEnv(task, EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads))
+    env.command_scale = command_scale
+    if env.disturbances:
+        env.disturbances.scale = disturbance_scale
+    mlp = build_actor_mlp(task_name, hidden)
+    rng = np.random.default_rng(seed)
+    xs, ys, report = [], [], []
+    try:
+        for r in range(rounds):
+            t0 = time.time()
+            env.reset(np.arange(num_envs))
+            x, y, length = collect(env, controller, None if r == 0 else mlp, steps, rng=rng)
+            xs.append(x)
+            ys.append(y)
+            mse = fit(mlp, np.concatenate(xs), np.concatenate(ys))
+            driver = "controller" if r == 0 else "actor"
+            report.append({"round": r, "driver": driver, "episode_length": length, "mse": mse,
+                           "samples": int(sum(a.shape[0] for a in xs))})
+            log.info("round %d: %s drove, mean episode %.0f steps; fit on %d samples, mse %.4f (%.0f s)",
+                     r, driver, length, report[-1]["samples"], mse, time.time() - t0)
+    finally:
+        env.close()
+    return mlp, report
+
+
+def main(argv=None) -> int:
+    import torch
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    p = argparse.ArgumentParser(prog="python -m sim.warmstart", description=__doc__.splitlines()[0])
+    p.add_argument("task", choices=["standing"], help="the task whose actor to warm-start")
+    p.add_argument("--out", type=Path, required=True, help="file for sim.train --init-actor")
+    p.add_argument("--num-envs", type=int, default=256)
+    p.add_argument("--rounds", type=int, default=4)
+    p.add_argument("--steps", type=int, default=150, help="policy steps per round")
+    p.add_argument("--hidden", type=int, nargs="+", default=[256, 256, 256])
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args(argv)
+    mlp, report = warm_start(a.task, num_envs=a.num_envs, rounds=a.rounds, steps=a.steps,
+                             hidden=tuple(a.hidden), seed=a.seed)
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"task": a.task, "hidden": list(a.hidden), "mlp_state_dict": mlp.state_dict(),
+                "report": report}, a.out)
+    log.info("wrote %s", a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
