@@ -3,7 +3,7 @@
 The kind of each file comes from its ``format`` entry (``puppet-show/1``,
 ``puppet-clip/1``, ``puppet-mapping/1``), or from its folder when that entry
 is missing or wrong (``mappings/``, ``shows/clips/``, ``shows/``). Shows are
-checked by ``puppet.show.format`` (every problem in the file); clips and maps
+checked by ``puppet.show.parse`` (every problem in the file); clips and maps
 by the engine's own validators (``puppet.animation.clip.load_clip``,
 ``puppet.input.mapping.load_mapping``), which stop at a file's first problem.
 Each problem prints as ``FILE:LINE: FIELD: REASON``; the line comes from the
@@ -20,7 +20,8 @@ from pathlib import Path
 
 import yaml
 
-from puppet.show.format import SHOWS_DIR, ShowError, ShowIssue, load_show
+from puppet.show.model import SHOWS_DIR, ShowError, ShowIssue
+from puppet.show.parse import load_show
 from puppet.show.yamlpos import LineMap, load_with_lines, yaml_error_line
 
 log = logging.getLogger(__name__)

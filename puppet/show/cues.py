@@ -26,8 +26,8 @@ from puppet.control.modes import REQUEST_WALK_START, REQUEST_WALK_STOP, episodic
 from puppet.control.commands import ShowCommand
 from puppet.input.frame import InputFrame
 from puppet.input.gestures import Intents, Mapper
-from puppet.show.format import (AudioCue, ClipCue, Cue, EpisodicCue, MotionStopCue,
-                                ShowOverride, StandCue, WalkCue)
+from puppet.show.model import (AudioCue, ClipCue, Cue, EpisodicCue, MotionStopCue,
+                               ShowOverride, StandCue, WalkCue)
 from puppet.transport.messages import AudioMsg, CueMsg
 
 HIGH_LEVEL = (ClipCue, EpisodicCue, AudioCue, WalkCue, ShowOverride, StandCue, MotionStopCue)

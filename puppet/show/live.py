@@ -20,7 +20,7 @@ from typing import Callable
 import numpy as np
 
 from puppet.clock import RealClock
-from puppet.show.format import Show
+from puppet.show.model import Show
 from puppet.show.player import DT, PROGRESS_EVERY_S, IgnoredActions, ShowOperator, telemetry_record
 from puppet.show.report import ReportBuilder
 from puppet.transport import (Inbox, KeySpace, Link, SessionConfig, StateMsg, load_secret,

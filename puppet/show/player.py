@@ -48,7 +48,8 @@ from puppet.operator.outbox import ROBOT_ON, Outbox, Sent
 from puppet.operator.status import reported_mode
 from puppet.robot import POLICY_DT, POLICY_RATE_HZ
 from puppet.show.cues import CueDriver, DriverTick
-from puppet.show.format import Scheduled, Show, ShowError, load_show
+from puppet.show.model import Scheduled, Show, ShowError
+from puppet.show.parse import load_show
 from puppet.show.report import ReportBuilder
 from puppet.show.timeline import EPS, ShowTimeline
 from puppet.transport.messages import Message, StateMsg

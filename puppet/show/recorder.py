@@ -29,8 +29,9 @@ from pathlib import Path
 from puppet.input.frame import AXES, InputFrame
 from puppet.input.mapping import MAPPINGS_DIR, ButtonMap
 from puppet.robot import POLICY_DT, POLICY_RATE_HZ
-from puppet.show.format import (FORMAT, AudioCue, ClipCue, Cue, EpisodicCue, MotionStopCue,
-                                ShowOverride, StandCue, WalkCue, _bound_inputs)
+from puppet.show.model import (FORMAT, AudioCue, ClipCue, Cue, EpisodicCue, MotionStopCue,
+                               ShowOverride, StandCue, WalkCue)
+from puppet.show.parse import _bound_inputs
 from puppet.show.timeline import EPS
 
 DT = POLICY_DT

@@ -35,7 +35,7 @@ from puppet.input.frame import AXES, BUTTONS, PADDLES, InputFrame
 from puppet.input.mapping import TOUCH_INPUTS, load_mapping
 from puppet.input.source import InputSource
 from puppet.show.cues import cue_from_message
-from puppet.show.format import Cue
+from puppet.show.model import Cue
 from puppet.show.timeline import quadrant_touch
 from puppet.transport.keys import KeySpace
 from puppet.transport.link import Inbox, Receiver, ZenohPublisher

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from puppet.animation.clip import Track, TrackTarget
 from puppet.input.frame import AXES, BUTTONS, KEY_PREFIX, PADDLES, QUADRANTS, InputFrame, Touch
 from puppet.input.source import InputSource
-from puppet.show.format import Axis, Button, Release, Scheduled, Show, Wait
+from puppet.show.model import Axis, Button, Release, Scheduled, Show, Wait
 
 EPS = 1e-6  # s
 _AXIS_TARGET = TrackTarget((0,), 1, "show")
