@@ -2,6 +2,7 @@
 
     python -m sim.warmstart standing --out policies/checkpoints/standing/warmstart.pt
     python -m sim.train standing --fresh --init-actor policies/checkpoints/standing/warmstart.pt
+    python -m sim.warmstart jump --out policies/checkpoints/jump/warmstart.pt   # any task
 
 Why: at the paper's PD gains (knee kP = 15 N m/rad) the knees sag by half a
 radian under the robot's weight and the two ankles together (2 x 10 N m/rad)
@@ -49,7 +50,7 @@ class ControllerGains:
 def gravity_feedforward(task, gains: ControllerGains = ControllerGains(), seconds: float = 2.0) -> np.ndarray:
     """Setpoint offsets (J,) that make the PD torques hold the standing pose against gravity:
     the mean joint torques of the twin held stiffly (``stiff_gain_scale`` x kP) at the
-    zero-command reference, divided by the nominal kP."""
+    standing task's zero-command reference, divided by the nominal kP."""
     from sim.envs.env import EnvConfig, PuppetEnv
 
     env = PuppetEnv(task, EnvConfig(num_envs=1, randomize=False, disturbances=False, init_joint_noise=0.0))
@@ -70,7 +71,10 @@ def gravity_feedforward(task, gains: ControllerGains = ControllerGains(), second
 
 
 class BalanceController:
-    """Joint setpoints for standing from the true (privileged) state of a PuppetEnv."""
+    """Joint setpoints from the true (privileged) state of a PuppetEnv, for any task: the
+    task's reference pose plus the standing feed-forward, posture and pitch corrections.
+    Without disturbances it completes most happy dances and excited motions; jumps,
+    tantrums and walking it survives for a second or two, enough for a start."""
 
     def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains()):
         self.feedforward = feedforward
@@ -164,7 +168,9 @@ def warm_start(task_name: str = "standing", *, num_envs: int = 256, rounds: int 
 
     torch.manual_seed(seed)
     task = make_task(task_name)
-    controller = BalanceController(gravity_feedforward(task))
+    # The feed-forward of the standing pose serves every task: walking and the episodic
+    # motions start and end there, and their supporting legs carry the same weight.
+    controller = BalanceController(gravity_feedforward(make_task("standing")))
     log.info("gravity feed-forward (rad): %s", np.round(controller.feedforward, 3).tolist())
     env = PuppetEnv(task, EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads))
     env.command_scale = command_scale
@@ -196,7 +202,7 @@ def main(argv=None) -> int:
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     p = argparse.ArgumentParser(prog="python -m sim.warmstart", description=__doc__.splitlines()[0])
-    p.add_argument("task", choices=["standing"], help="the task whose actor to warm-start")
+    p.add_argument("task", help="standing, walking or an episodic motion id")
     p.add_argument("--out", type=Path, required=True, help="file for sim.train --init-actor")
     p.add_argument("--num-envs", type=int, default=256)
     p.add_argument("--rounds", type=int, default=4)
