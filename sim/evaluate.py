@@ -2,6 +2,8 @@
 
     python -m sim.evaluate                       # every policy in policies/, 200 trials each
     python -m sim.evaluate --trials 20 --only standing walking --out out/eval
+    python -m sim.evaluate --trials 20 --push-trials 5      # fewer push-survival trials
+    python -m sim.evaluate --no-figures                     # the tracking table only
 
 Each trial is the onboard loop (puppet.onboard.loop.OnboardLoop: switcher,
 safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
@@ -17,7 +19,19 @@ commanded in-process the way the operator would:
 A trial fails when the robot falls (torso or head on the ground, or the
 safety's tilt limit). Also measured: the mean absolute joint error against the
 reference (the paper's tracking table), and for walking the commanded versus
-measured path velocity. Writes results.json and a markdown table.
+measured path velocity. Writes results.json and results.md (the table).
+
+Then, unless ``--no-figures``, the parts in sim/evaluate_figures.py, through
+the same loop: the commanded versus measured velocity of one walking trial
+(velocity.png, velocity.csv), the drive torque against its velocity-dependent
+limits during the jump (jump_torque.png), the action continuity across policy
+switches (switching.png, each switch's largest action change against the
+median per-tick change) and push survival: ``--push-trials`` (20) standing
+trials of 30 s with every disturbance category, torso pushes of 90-150 N
+included. Each part needs the standing policy and its own (walking, jump;
+switching: walking or an episodic one); without them it is skipped with a line
+naming the missing file. They go under "figures" and "push_survival" in
+results.json and in sections of results.md.
 """
 
 from __future__ import annotations
@@ -55,7 +69,8 @@ class Trial:
     velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
 
 
-def _loop(policies: Path, seed: int):
+def _loop(policies: Path, seed: int, disturbances=None):
+    """A resumed onboard loop on a seeded twin (default disturbances: SMALL)."""
     from puppet.clock import SimClock
     from puppet.control.disturbance import SMALL
     from puppet.onboard.loop import OnboardLoop
@@ -66,7 +81,7 @@ def _loop(policies: Path, seed: int):
 
     clock = SimClock()
     port = LocalPort(clock)
-    twin = MujocoTwin(seed=seed, disturbances=SMALL)
+    twin = MujocoTwin(seed=seed, disturbances=SMALL if disturbances is None else disturbances)
     loop = OnboardLoop(twin, PolicyLibrary.load(policies), port, clock)
     port.send(PolicyMsg(resume=True))
     loop.tick()
@@ -79,21 +94,31 @@ def _fallen(loop) -> bool:
     return loop.safety.state == SafetyState.FALLEN
 
 
-def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial:
-    """One seeded trial of ``task`` ("standing", "walking" or an episodic motion id)."""
+def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, seconds: float | None = None,
+              lead_in: float | None = None, disturbances=None, track: bool = True, observe=None) -> Trial:
+    """One seeded trial of ``task`` ("standing", "walking" or an episodic motion id).
+
+    ``seconds``: length of a standing or walking trial (default 60 s, 21 s); ``lead_in``: standing
+    before the walk or the motion (default 1 s); ``disturbances``: the twin's categories (default
+    SMALL); ``track``: sample the tracking error; ``observe(loop, twin, t)``: called after every
+    tick (sim.evaluate_figures). It must read ``loop.state``, never ``twin.read_state()``, which
+    draws from the twin's seeded random stream and would change the trial.
+    """
     from puppet.control.commands import StandCommand, WalkCommand
     from puppet.control.rotations import quat_from_yaw, rotate_inverse
     from puppet.transport.messages import PolicyMsg
 
     rng = np.random.default_rng(seed)
-    loop, port, twin = _loop(policies, seed)
+    loop, port, twin = _loop(policies, seed, disturbances)
     errors: list[float] = []
     vel_errors: list[float] = []
-    reference = _reference(task)
+    reference = _reference(task) if track else (lambda sw: None)
     t, hold, stand, walk = 0.0, 0.0, StandCommand(), WalkCommand()
     stand_target, walk_target = stand.to_array(), walk.to_array()
-    lead_in = 0.0 if task == "standing" else 1.0
-    duration = {"standing": 60.0, "walking": 21.0}.get(task)
+    lead_in = 0.0 if task == "standing" else (1.0 if lead_in is None else lead_in)
+    duration = None  # episodic: set when the motion has ended
+    if task in ("standing", "walking"):
+        duration = seconds if seconds is not None else {"standing": 60.0, "walking": 21.0}[task]
     started = finished = False
     while True:
         if duration is not None and t >= duration:
@@ -115,6 +140,8 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies") -> Trial
         port.send(PolicyMsg(mode=mode, motion=motion, stand=stand, walk=walk))
         loop.tick()
         t += DT
+        if observe is not None:
+            observe(loop, twin, t)
         sw = loop.switcher
         if task not in ("standing", "walking"):
             started = started or is_episodic(sw.mode)
@@ -210,6 +237,11 @@ def main(argv=None) -> None:
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=REPO / "out" / "evaluation")
+    p.add_argument("--no-figures", action="store_true",
+                   help="only the tracking table: no figures, no push-survival trials")
+    p.add_argument("--push-trials", type=int, default=20,
+                   help="standing trials with every disturbance category (0: none)")
+    p.add_argument("--push-seconds", type=float, default=30.0, help="length of each push-survival trial")
     a = p.parse_args(argv)
     from puppet.policy.library import PolicyLibrary
 
@@ -222,9 +254,16 @@ def main(argv=None) -> None:
         raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}")
     results = evaluate(tasks, a.trials, a.workers, a.policies)
     a.out.mkdir(parents=True, exist_ok=True)
+    table = markdown(results)
+    if not a.no_figures:
+        from sim import evaluate_figures
+
+        extra = evaluate_figures.run(a.policies, a.out, a.push_trials, a.workers, a.push_seconds)
+        results = {**results, **extra}
+        table += "\n" + evaluate_figures.markdown(extra)
     (a.out / "results.json").write_text(json.dumps(results, indent=2))
-    (a.out / "results.md").write_text(markdown(results))
-    print(markdown(results))
+    (a.out / "results.md").write_text(table)
+    print(table)
 
 
 if __name__ == "__main__":

@@ -18,3 +18,134 @@ def test_results_table_lists_each_policy_beside_the_paper():
     table = markdown({"standing": {"trials": 5, "completed": 0.4, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None}})
     assert "| standing | 5 | 40.0 % | 99 % | 0.050 | 0.035 | - |" in table
+
+
+# -- figures and push survival (sim.evaluate_figures) ---------------------------------------
+# Untrained policies fall within about half a second, so the parts run with short lead-ins
+# and a short switching script; the outputs must still be complete and consistent.
+
+import csv
+import json
+import logging
+from dataclasses import replace
+
+import pytest
+
+from puppet.control.disturbance import SHORT_LARGE, SHORT_SMALL
+from puppet.policy.library import PolicyLibrary
+from sim import evaluate_figures as ef
+from sim.evaluate import main
+
+SHORT_SCRIPT = (("stand", 0.1), ("walk", 0.1), ("stand", 0.02), ("episodic", None), ("stand", 0.2))
+
+
+@pytest.fixture(scope="module")
+def policies(tmp_path_factory):
+    """Standing, walking and a jump exported with sim.export; the jump's weights are large
+    enough that its actions saturate the drives (torques at their limits)."""
+    folder = tmp_path_factory.mktemp("policies")
+    make_policy(folder, "perpetual", seed=4)
+    make_policy(folder, "periodic", seed=5)
+    make_policy(folder, "episodic", "jump", seed=6, duration=2.4, scale=1.0)
+    return folder
+
+
+def rows(path):
+    with path.open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_velocity_figure_records_commanded_and_measured_path_velocity(policies, tmp_path):
+    r = ef.velocity(PolicyLibrary.load(policies), policies, tmp_path, lead_in=0.1)
+    assert (tmp_path / "velocity.png").stat().st_size > 10_000
+    series = rows(tmp_path / "velocity.csv")
+    assert list(series[0]) == ["t", "mode", "cmd_vx", "cmd_vy", "cmd_yaw_rate", "vx", "vy", "yaw_rate"]
+    walking = [s for s in series if s["mode"] == "walk"]
+    assert len(walking) == r["walking_samples"] > 5
+    values = np.array([[float(s[k]) for k in list(s)[2:]] for s in walking])
+    assert np.isfinite(values).all() and np.abs(values[:, :3]).max() > 0.0  # the commands sweep out
+    assert all(np.isfinite(v) for v in r["mean_abs_error"].values())
+
+
+def test_jump_torque_stays_within_the_velocity_dependent_limits(policies, tmp_path):
+    r = ef.jump_torque(PolicyLibrary.load(policies), policies, tmp_path, lead_in=0.1)
+    assert (tmp_path / "jump_torque.png").stat().st_size > 10_000
+    series = rows(tmp_path / "jump_torque.csv")
+    assert sum(s["mode"] == "episodic:jump" for s in series) == r["motion_samples"] > 0
+    for joint in ef.TORQUE_JOINTS:
+        tau, lo, hi = (np.array([float(s[f"{joint}_{q}"]) for s in series]) for q in ("tau", "lower", "upper"))
+        tol = 1e-5 * np.abs(hi - lo).max()  # the CSV's 6 significant digits
+        assert np.all(lo - tol <= tau) and np.all(tau <= hi + tol)
+    assert r["max_limit_excess"] <= 1e-12
+    assert max(r["at_limit"].values()) > 0.0  # the saturating jump reaches its limits
+
+
+def test_action_continuity_is_measured_at_the_switch_ticks(policies, tmp_path):
+    r = ef.switching(PolicyLibrary.load(policies), policies, tmp_path, script=SHORT_SCRIPT)
+    assert (tmp_path / "switching.png").stat().st_size > 10_000
+    series = rows(tmp_path / "switching.csv")
+    modes = [s["mode"] for s in series]
+    actions = np.array([[float(s[f"a_{n}"]) for n in ef.ROBOT.joint_names] for s in series])
+    ticks = [i for i in range(1, len(modes)) if modes[i] != modes[i - 1]]
+    assert len(ticks) >= 2 and modes[ticks[0]] == "walk"
+    assert [s["tick"] for s in r["switches"]] == ticks and r["switches_logged"] == len(ticks)
+    for s in r["switches"]:
+        i = s["tick"]
+        assert (s["from"], s["to"]) == (modes[i - 1], modes[i])
+        assert s["max_change"] == pytest.approx(np.abs(actions[i] - actions[i - 1]).max(), rel=1e-4, abs=1e-6)
+        assert np.isfinite(s["ratio"]) and s["ratio"] > 0.0
+    assert np.isfinite(r["median_change"]) and r["median_change"] > 0.0
+
+
+def test_switch_metric_compares_each_switch_with_the_median_change_elsewhere():
+    actions = np.zeros((6, 3))
+    actions[:, 0] = [0.0, 0.1, 0.2, 1.2, 1.3, 1.4]  # steps of 0.1, a jump of 1.0 at tick 3
+    m = ef.switch_metric(actions, ["stand", "stand", "stand", "walk", "walk", "walk"])
+    assert m["median_change"] == pytest.approx(0.1)
+    [s] = m["switches"]
+    assert (s["tick"], s["from"], s["to"]) == (3, "stand", "walk")
+    assert s["max_change"] == pytest.approx(1.0) and s["ratio"] == pytest.approx(10.0)
+
+
+def test_large_pushes_are_counted_and_a_fall_after_one_is_not_survived(policies):
+    fast = replace(SHORT_LARGE, off=(0.05, 0.1))  # a large push every 0.15-0.2 s
+    r = ef.push_trial(0, policies, seconds=5.0, categories=(SHORT_SMALL, fast))
+    assert not r["survived"] and r["seconds"] < 5.0
+    assert r["large_pushes"] >= 1 and r["large_pushes_survived"] == 0
+
+
+def test_a_missing_policy_skips_its_part_with_a_line_naming_the_file(policies, tmp_path, caplog):
+    only_standing = tmp_path / "standing_only"
+    only_standing.mkdir()
+    (only_standing / "standing.onnx").write_bytes((policies / "standing.onnx").read_bytes())
+    with caplog.at_level(logging.WARNING, logger="sim.evaluate"):
+        extra = ef.run(only_standing, tmp_path / "out", push_trials=1, workers=1, push_seconds=1.0)
+    figs = extra["figures"]
+    assert "walking.onnx is missing" in figs["velocity"]["skipped"]
+    assert "jump.onnx is missing" in figs["jump_torque"]["skipped"]
+    assert "no policy switch is possible" in figs["switching"]["skipped"]
+    assert extra["push_survival"]["trials"] == 1  # standing is there: the push trials ran
+    assert "velocity figure skipped" in caplog.text and "jump torque figure skipped" in caplog.text
+    empty = tmp_path / "none"
+    empty.mkdir()
+    extra = ef.run(empty, tmp_path / "out2", push_trials=1, workers=1)
+    assert "standing.onnx is missing" in extra["push_survival"]["skipped"]
+    assert "standing.onnx is missing" in ef.markdown(extra)
+    assert not list((tmp_path / "out2").glob("*.png"))
+
+
+def test_the_cli_writes_figures_and_push_survival_beside_the_table(policies, tmp_path):
+    out = tmp_path / "eval"
+    main(["--policies", str(policies), "--only", "standing", "--trials", "1", "--workers", "1",
+          "--push-trials", "2", "--push-seconds", "2", "--out", str(out)])
+    results = json.loads((out / "results.json").read_text())
+    assert results["standing"]["trials"] == 1
+    assert set(results["figures"]) == {"velocity", "jump_torque", "switching"}
+    assert results["push_survival"]["trials"] == 2 and 0.0 <= results["push_survival"]["survival"] <= 1.0
+    md = (out / "results.md").read_text()
+    assert "| standing | 1 |" in md and "## Figures" in md and "## Push survival" in md
+    for name in ("velocity.png", "velocity.csv", "jump_torque.png", "switching.png"):
+        assert (out / name).stat().st_size > 0
+    main(["--policies", str(policies), "--only", "standing", "--trials", "1", "--workers", "1",
+          "--no-figures", "--out", str(tmp_path / "plain")])
+    assert "figures" not in json.loads((tmp_path / "plain" / "results.json").read_text())

@@ -51,6 +51,23 @@ def test_free_twin_starts_standing_and_reports_a_state():
     np.testing.assert_allclose(s.q, ROBOT.nominal)
 
 
+def test_reported_torque_lies_within_the_limits_it_was_held_to():
+    """Setpoints far off saturate the drives; the state pairs each step's drive torque with the
+    limits at that step's velocity (they ramp down with speed), so it never lies outside them."""
+    twin = MujocoTwin(load_model(fixed_base=True), seed=1)
+    rng = np.random.default_rng(0)
+    at_limit = 0
+    for k in range(600):
+        if k % 60 == 0:
+            setpoints = ROBOT.nominal + rng.choice([-1.0, 1.0], ROBOT.num_joints)
+        twin.write_setpoints(setpoints)
+        twin.step()
+        s = twin.read_state()
+        assert np.all(s.tau_lower <= s.tau) and np.all(s.tau <= s.tau_upper)
+        at_limit += int(np.sum((s.tau == s.tau_upper) | (s.tau == s.tau_lower)))
+    assert at_limit > 0
+
+
 def test_pd_alone_cannot_hold_the_robot_up():
     """Without a policy the soft drives let the knees fold: the torso ends on the ground."""
     twin = exact_twin()

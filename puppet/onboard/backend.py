@@ -20,8 +20,9 @@ class RobotState:
 
     t: s. q, qdot: (J,) measured joint positions (rad) and velocities (rad/s).
     torso_pos: (3,) world m. torso_quat: (4,) world wxyz. torso_linvel, torso_angvel:
-    (3,) in torso (body) coordinates, m/s and rad/s. tau: (J,) applied joint torque
-    (N m); tau_lower, tau_upper: (J,) the velocity-dependent torque limits.
+    (3,) in torso (body) coordinates, m/s and rad/s. tau: (J,) the torque the drives
+    apply (N m, within their limits; joint friction is not included); tau_lower,
+    tau_upper: (J,) the velocity-dependent torque limits that torque was held to.
     foot_contact: (2,) left, right. body_ground_contact: torso or head touching the ground.
     self_collision: head touching torso.
     """

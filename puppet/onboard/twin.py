@@ -79,7 +79,8 @@ class MujocoTwin(RobotBackend):
         self._free_base = self.model.jnt_type[0] == mujoco.mjtJoint.mjJNT_FREE
         self.dt = self.model.opt.timestep
         self._setpoints = robot.nominal.copy()
-        self._tau = np.zeros(robot.num_joints)
+        self._tau = np.zeros(robot.num_joints)  # the drives' torque of the last step, limited
+        self._tau_limits = (np.zeros(robot.num_joints), np.zeros(robot.num_joints))
         self._tau_m = np.zeros(robot.num_joints)
         self._q_measured = robot.nominal.copy()
         self._nominal_armature = self.model.dof_armature[self.index.qvel].copy()
@@ -98,6 +99,9 @@ class MujocoTwin(RobotBackend):
         if self.disturbances:
             self.disturbances.reset()
         self._setpoints = self.data.qpos[self.index.qpos].copy()
+        self._tau = np.zeros(self.robot.num_joints)
+        lower, upper = self.actuators.torque_limits(self.data.qvel[self.index.qvel][None])
+        self._tau_limits = (lower[0], upper[0])
         mujoco.mj_forward(self.model, self.data)
         self._q_measured = self.actuators.measure(
             self.data.qpos[self.index.qpos][None], np.zeros((1, self.robot.num_joints)),
@@ -113,12 +117,16 @@ class MujocoTwin(RobotBackend):
         q = d.qpos[idx.qpos][None]
         qdot = d.qvel[idx.qvel][None]
         tau, tau_m = self.actuators.joint_torque(self._setpoints[None], q, qdot, self.dt)
+        # Reported: the drives' torque and the limits it was held to, both at this step's
+        # velocity (the joint torque also carries friction, which is the plant's, not the drive's).
+        lower, upper = self.actuators.torque_limits(qdot)
+        self._tau_limits = (lower[0], upper[0])
         d.ctrl[idx.ctrl] = tau[0]
         if self.disturbances:
             self.disturbances.step(self.dt)
             d.xfrc_applied[self._disturbed_bodies] = self.disturbances.wrenches()[0]
         mujoco.mj_step(self.model, d)
-        self._tau, self._tau_m = tau[0], tau_m[0]
+        self._tau, self._tau_m = np.clip(tau_m[0], lower[0], upper[0]), tau_m[0]
         self._q_measured = self.actuators.measure(
             d.qpos[idx.qpos][None], d.qvel[idx.qvel][None], tau_m)[0]
 
@@ -129,7 +137,7 @@ class MujocoTwin(RobotBackend):
         pos, quat, linvel, angvel = self._torso_state()
         quat, linvel, angvel, qdot = (a[0] for a in n.apply(
             rng, quat[None], linvel[None], angvel[None], qdot_true[None]))
-        lower, upper = self.actuators.torque_limits(qdot_true[None])
+        lower, upper = self._tau_limits
         feet, body_down, self_collision = self.contacts.classify(d)
         return RobotState(
             t=float(d.time),
@@ -140,8 +148,8 @@ class MujocoTwin(RobotBackend):
             torso_linvel=linvel,
             torso_angvel=angvel,
             tau=self._tau.copy(),
-            tau_lower=lower[0],
-            tau_upper=upper[0],
+            tau_lower=lower.copy(),
+            tau_upper=upper.copy(),
             foot_contact=feet,
             body_ground_contact=body_down,
             self_collision=self_collision,
