@@ -74,6 +74,8 @@ class ActuatorModel:
         self._prev_error = np.zeros(shape)
         self._has_prev_error = np.zeros(num_envs, dtype=bool)
         self.gain_scale = np.ones((num_envs, 1))
+        self.limits = (np.zeros(shape), np.zeros(shape))  # set by joint_torque, for reporting
+        self.drive_torque = np.zeros(shape)
         self.reset()
 
     def reset(self, env_ids: np.ndarray | slice | None = None) -> None:
@@ -123,10 +125,14 @@ class ActuatorModel:
     def joint_torque(
         self, setpoint: np.ndarray, q: np.ndarray, qdot: np.ndarray, dt: float
     ) -> tuple[np.ndarray, np.ndarray]:
-        """(tau, tau_m): the torque at the joint and the motor torque before limits."""
+        """(tau, tau_m): the torque at the joint and the motor torque before limits.
+
+        Also kept for reporting: ``drive_torque`` (the motor torque held to its limits,
+        before joint friction) and ``limits`` (the velocity-dependent limits it was held to)."""
         tau_m = self.motor_torque(setpoint, q, qdot, dt)
-        lower, upper = self.torque_limits(qdot)
-        return np.clip(tau_m, lower, upper) - self.friction(qdot), tau_m
+        self.limits = self.torque_limits(qdot)
+        self.drive_torque = np.clip(tau_m, *self.limits)
+        return self.drive_torque - self.friction(qdot), tau_m
 
     def measure(self, q: np.ndarray, qdot: np.ndarray, tau_m: np.ndarray) -> np.ndarray:
         """The joint position the encoders report: offset, backlash side and noise."""

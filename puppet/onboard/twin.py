@@ -119,14 +119,14 @@ class MujocoTwin(RobotBackend):
         tau, tau_m = self.actuators.joint_torque(self._setpoints[None], q, qdot, self.dt)
         # Reported: the drives' torque and the limits it was held to, both at this step's
         # velocity (the joint torque also carries friction, which is the plant's, not the drive's).
-        lower, upper = self.actuators.torque_limits(qdot)
+        lower, upper = self.actuators.limits
         self._tau_limits = (lower[0], upper[0])
         d.ctrl[idx.ctrl] = tau[0]
         if self.disturbances:
             self.disturbances.step(self.dt)
             d.xfrc_applied[self._disturbed_bodies] = self.disturbances.wrenches()[0]
         mujoco.mj_step(self.model, d)
-        self._tau, self._tau_m = np.clip(tau_m[0], lower[0], upper[0]), tau_m[0]
+        self._tau, self._tau_m = self.actuators.drive_torque[0], tau_m[0]
         self._q_measured = self.actuators.measure(
             d.qpos[idx.qpos][None], d.qvel[idx.qvel][None], tau_m)[0]
 
