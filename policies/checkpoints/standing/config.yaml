@@ -1,5 +1,5 @@
 task: standing
-num_envs: 512
+num_envs: 2048
 steps_per_env: 24
 hidden:
 - 256
@@ -9,7 +9,7 @@ learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
 budget_minutes: 0.0
-save_every: 10
+save_every: 5
 curriculum_iterations: 1500
 command_scale_start: 0.1
 command_scale_step: 0.02
@@ -17,4 +17,4 @@ seed: 0
 num_threads: 2
 checkpoint_dir: policies/checkpoints/standing
 init_actor: policies/checkpoints/standing/warmstart.pt
-critic_warmup_iterations: 20
+critic_warmup_iterations: 10
