@@ -1,7 +1,7 @@
 """Train a policy with PPO (rsl_rl) on the vectorised twin environments.
 
     python -m sim.train standing --budget-minutes 60        # start or resume
-    python -m sim.train walking --num-envs 512 --iterations 2000
+    python -m sim.train walking --iterations 2000
     python -m sim.train jump --fresh                        # ignore an existing checkpoint
 
 Resumable: every ``--save-every`` iterations and at the end (budget reached,
@@ -44,14 +44,14 @@ REPO = Path(__file__).resolve().parents[1]
 @dataclass
 class TrainConfig:
     task: str = "standing"
-    num_envs: int = 512
+    num_envs: int = 2048  # docs/training.md: smaller batches are too noisy for the KL target
     steps_per_env: int = 24
     hidden: tuple[int, ...] = (256, 256, 256)
     learning_rate: float = 1e-3
     init_std: float = 0.25
     iterations: int = 100_000
     budget_minutes: float = 0.0  # 0: no wall-clock budget
-    save_every: int = 25
+    save_every: int = 10
     curriculum_iterations: int = 1500  # disturbances ramp in linearly over these (paper)
     # Command curriculum: commands are drawn this fraction of the way out from their defaults,
     # widened while episodes run long and few steps score zero, narrowed when most do.
