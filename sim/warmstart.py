@@ -36,14 +36,19 @@ from puppet.control.rotations import box_minus
 from puppet.robot import ROBOT
 
 log = logging.getLogger("sim.warmstart")
+LEGS = (ROBOT.indices("leg")[:5], ROBOT.indices("leg")[5:])  # left, right
 ANKLES = np.array([ROBOT.index("left_ankle"), ROBOT.index("right_ankle")])
+HIP_ROLLS = np.array([ROBOT.index("left_hip_roll"), ROBOT.index("right_hip_roll")])
 
 
 @dataclass(frozen=True)
 class ControllerGains:
     posture: float = 0.7  # setpoint correction per rad of joint error
-    pitch: float = 2.0  # ankle setpoint per rad of torso pitch error
-    pitch_rate: float = 0.4  # ankle setpoint per rad/s of torso pitch rate
+    pitch: float = 2.0  # stance ankle setpoint per rad of torso pitch error
+    pitch_rate: float = 0.4  # stance ankle setpoint per rad/s of torso pitch rate
+    roll: float = -1.5  # stance hip roll setpoint per rad of torso roll error
+    roll_rate: float = -0.2  # stance hip roll setpoint per rad/s of torso roll rate
+    swing_feedforward: float = 0.3  # fraction of the gravity feed-forward kept on a swing leg
     stiff_gain_scale: float = 8.0  # PD gain multiple used to find the static torques
 
 
@@ -85,10 +90,19 @@ class BalanceController:
         g = self.gains
         ref, _ = env.task.reference(env.path_frame, env.phase, env.command)
         _, quat, _, _ = env.torso()
-        pitch = box_minus(quat, ref.torso_quat)[:, 1]  # body frame: +y tips the torso forward
-        pitch_rate = env.physics.qvel[:, 4]  # free joint angular velocity is in the body frame
-        setpoint = ref.q + self.feedforward + g.posture * (ref.q - env.q_measured)
-        setpoint[:, ANKLES] += (g.pitch * pitch + g.pitch_rate * pitch_rate)[:, None]
+        error = box_minus(quat, ref.torso_quat)  # body frame: +y tips the torso forward
+        rate = env.physics.qvel[:, 3:6]  # free joint angular velocity is in the body frame
+        setpoint = ref.q + g.posture * (ref.q - env.q_measured)
+        setpoint[:, ROBOT.indices("neck")] += self.feedforward[ROBOT.indices("neck")]
+        stance = ref.contact.astype(float)  # (N, 2): the reference's feet on the ground
+        pitch = g.pitch * error[:, 1] + g.pitch_rate * rate[:, 1]
+        roll = g.roll * error[:, 0] + g.roll_rate * rate[:, 0]
+        for side, leg in enumerate(LEGS):
+            on = stance[:, side]
+            # A swing leg carries no weight: most of the feed-forward would only lift it.
+            setpoint[:, leg] += (on + (1 - on) * g.swing_feedforward)[:, None] * self.feedforward[leg]
+            setpoint[:, ANKLES[side]] += on * pitch
+            setpoint[:, HIP_ROLLS[side]] += on * roll
         return target_to_action(setpoint)
 
 
