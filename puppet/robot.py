@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import asdict, dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -154,21 +155,22 @@ class RobotDescription:
         except ValueError:
             raise KeyError(f"unknown joint {name!r}; valid: {', '.join(self.joint_names)}") from None
 
-    @property
+    # Per-joint arrays are built once and read-only: the runtime reads them every tick.
+    @cached_property
     def nominal(self) -> np.ndarray:
-        return np.array([j.nominal for j in self.joints])
+        return _frozen([j.nominal for j in self.joints])
 
-    @property
+    @cached_property
     def lower(self) -> np.ndarray:
-        return np.array([j.lower for j in self.joints])
+        return _frozen([j.lower for j in self.joints])
 
-    @property
+    @cached_property
     def upper(self) -> np.ndarray:
-        return np.array([j.upper for j in self.joints])
+        return _frozen([j.upper for j in self.joints])
 
-    @property
+    @cached_property
     def action_scale(self) -> np.ndarray:
-        return np.array([j.action_scale for j in self.joints])
+        return _frozen([j.action_scale for j in self.joints])
 
     def actuator(self, joint: Joint) -> ActuatorClass:
         return ACTUATOR_CLASSES[joint.actuator]
@@ -186,6 +188,12 @@ class RobotDescription:
             "rates": [POLICY_RATE_HZ, LOWLEVEL_RATE_HZ, FILTER_CUTOFF_HZ],
         }
         return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _frozen(values) -> np.ndarray:
+    a = np.array(values, dtype=float)
+    a.setflags(write=False)
+    return a
 
 
 ROBOT = RobotDescription()

@@ -16,6 +16,7 @@ Layout (in order; J = ROBOT.num_joints):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,20 +72,26 @@ class ObservationLayout:
                            "angvel": ANGVEL_SCALE, "joint_vel": JOINT_VEL_SCALE}}
 
 
+@functools.cache
+def _command_centre_and_half_range(kind: str) -> tuple[np.ndarray, np.ndarray]:
+    ctype = COMMAND_TYPES[kind]
+    lo, hi = ctype.lower(), ctype.upper()
+    return 0.5 * (lo + hi), 0.5 * (hi - lo)
+
+
 def normalise_command(kind: str, command: np.ndarray) -> np.ndarray:
     """(N, C) command in physical units -> [-1, 1] over its declared range."""
-    ctype = COMMAND_TYPES[kind]
-    if ctype is None:
+    if COMMAND_TYPES[kind] is None:
         return np.zeros((command.shape[0], 0))
-    lo, hi = ctype.lower(), ctype.upper()
-    return (command - 0.5 * (lo + hi)) / (0.5 * (hi - lo))
+    centre, half = _command_centre_and_half_range(kind)
+    return (command - centre) / half
 
 
 def torso_relative_rotation(torso_quat: np.ndarray, path_yaw: np.ndarray) -> np.ndarray:
     """(N, 6): first two columns of R_path^T R_torso."""
     rel = quat_mul(quat_conj(quat_from_yaw(path_yaw)), torso_quat)
     mat = quat_to_matrix(rel)
-    return np.concatenate([mat[:, :, 0], mat[:, :, 1]], axis=1)
+    return mat[:, :, :2].transpose(0, 2, 1).reshape(-1, 6)  # column 0, then column 1
 
 
 def build_observation(
@@ -103,7 +110,7 @@ def build_observation(
     robot: RobotDescription = ROBOT,
 ) -> np.ndarray:
     """(N, layout.size) float32 observation. All inputs batched over N; see the module doc."""
-    parts = [
+    parts = (
         to_path(path_frame, torso_pos[:, :2]) / POSITION_SCALE,
         torso_relative_rotation(torso_quat, path_frame[:, 2]),
         linvel_body / LINVEL_SCALE,
@@ -114,5 +121,11 @@ def build_observation(
         action_prev2,
         phase_features.features(layout.kind, phase),
         normalise_command(layout.kind, command),
-    ]
-    return np.concatenate(parts, axis=1).astype(np.float32)
+    )
+    out = np.empty((torso_pos.shape[0], layout.size), dtype=np.float32)
+    start = 0
+    for part in parts:  # written in place: cheaper than concatenate + astype on one row
+        end = start + part.shape[1]
+        out[:, start:end] = part
+        start = end
+    return out
