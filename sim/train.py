@@ -146,10 +146,12 @@ class Trainer:
         self.dir.mkdir(parents=True, exist_ok=True)
         self._stop = False
 
-    def _adapt_commands(self, lengths: list[int], zero_reward: float) -> None:
-        """Widen the command ranges while the policy copes (long episodes, few zero-reward
-        steps), narrow them when most steps score zero; between 10 % and 100 %."""
-        long_enough = bool(lengths) and np.mean(lengths) >= 0.8 * self.env.max_episode_length
+    def _adapt_commands(self, termination_rate: float, zero_reward: float) -> None:
+        """Widen the command ranges while the policy copes (at its current termination rate
+        an episode would run at least 80 % of its length, and few steps score zero), narrow
+        them when most steps score zero; between 10 % and 100 %. The rate per step is used
+        rather than the mean length of finished episodes, which short episodes dominate."""
+        long_enough = termination_rate * 0.8 * self.env.max_episode_length < 1.0
         step = self.cfg.command_scale_step
         if long_enough and zero_reward < 0.3:
             self.command_scale = min(1.0, self.command_scale + step)
@@ -231,7 +233,7 @@ class Trainer:
                     self.env.disturbances.scale = min(1.0, self.iteration / max(1, cfg.curriculum_iterations))
                 self.env.command_scale = self.command_scale
                 terms: dict[str, float] = {}
-                fell = zero_reward = 0.0
+                fell = zero_reward = terminations = 0.0
                 with torch.inference_mode():
                     for _ in range(cfg.steps_per_env):
                         lengths_before = self.env.episode_length.copy()
@@ -245,6 +247,8 @@ class Trainer:
                         episode_reward[done] = 0.0
                         info = extras["info"]
                         fell += info["fell"] / cfg.steps_per_env
+                        ended = dones & ~extras["time_outs"]
+                        terminations += float(ended.float().mean()) / cfg.steps_per_env
                         zero_reward += info["zero_reward"] / cfg.steps_per_env
                         for k, v in info["terms"].items():
                             terms[k] = terms.get(k, 0.0) + v / cfg.steps_per_env
@@ -258,14 +262,15 @@ class Trainer:
                 elapsed = time.time() - t0
                 self.wall_seconds += elapsed
                 finished_rewards, finished_lengths = finished_rewards[-200:], finished_lengths[-200:]
-                self._adapt_commands(finished_lengths, zero_reward)
+                self._adapt_commands(terminations, zero_reward)
                 record = {
                     "iteration": self.iteration, "samples": self.samples, "wall_s": round(self.wall_seconds, 1),
                     "steps_per_s": round(cfg.num_envs * cfg.steps_per_env / elapsed),
                     "collect_s": round(collect, 2), "update_s": round(elapsed - collect, 2),
                     "episode_reward": float(np.mean(finished_rewards)) if finished_rewards else None,
                     "episode_length": float(np.mean(finished_lengths)) if finished_lengths else None,
-                    "fall_rate_per_step": fell, "zero_reward_fraction": round(zero_reward, 3),
+                    "fall_rate_per_step": fell, "termination_rate_per_step": round(terminations, 5),
+                    "zero_reward_fraction": round(zero_reward, 3),
                     "command_scale": round(self.command_scale, 3), "learning_rate": float(self.alg.learning_rate),
                     "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
                         self.alg.get_policy().distribution, "std") else None,

@@ -133,3 +133,20 @@ def test_commands_sweep_towards_new_targets_at_a_bounded_rate(standing_env):
         env._advance_task()
     # A full sweep within 1 s.
     np.testing.assert_allclose(env.command, np.broadcast_to(StandCommand.upper(), env.command.shape))
+
+
+def test_command_curriculum_follows_the_termination_rate(tmp_path):
+    from sim.train import TrainConfig, Trainer
+
+    trainer = Trainer(TrainConfig(task="standing", num_envs=4, hidden=(16,), checkpoint_dir=str(tmp_path)))
+    try:
+        episode = trainer.env.max_episode_length  # 600 steps
+        start = trainer.command_scale
+        trainer._adapt_commands(termination_rate=1.0 / episode, zero_reward=0.0)  # survives ~100 %
+        assert trainer.command_scale == pytest.approx(start + trainer.cfg.command_scale_step)
+        trainer._adapt_commands(termination_rate=2.0 / episode, zero_reward=0.0)  # ~50 %: hold
+        assert trainer.command_scale == pytest.approx(start + trainer.cfg.command_scale_step)
+        trainer._adapt_commands(termination_rate=0.0, zero_reward=0.7)  # mostly zero reward: narrow
+        assert trainer.command_scale == pytest.approx(start)
+    finally:
+        trainer.env.close()
