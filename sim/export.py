@@ -122,22 +122,28 @@ def export_module(module, metadata: PolicyMetadata, out: Path | str) -> Path:
     return out
 
 
-def actor_from_checkpoint(state: dict):
-    """Rebuild the rsl_rl actor of a sim.train checkpoint and load its weights; returns the
-    deterministic ONNX-ready module (the Gaussian head's mean)."""
+def build_actor(cfg):
+    """The rsl_rl actor exactly as sim.train builds it for ``cfg`` (a TrainConfig), untrained."""
     import torch
     from rsl_rl.utils import resolve_class
     from tensordict import TensorDict
 
-    from sim.train import TrainConfig, rsl_config
+    from sim.train import rsl_config
 
-    saved = dict(state["config"])
-    saved["hidden"] = tuple(saved.get("hidden", TrainConfig.hidden))
-    cfg = TrainConfig(**saved)
     actor_class, actor_cfg = resolve_class(rsl_config(cfg)["actor"])
     size = ObservationLayout.for_kind(task_kind(cfg.task)).size
     obs = TensorDict({"policy": torch.zeros(1, size)}, batch_size=[1])
-    actor = actor_class(obs, {"actor": ["policy"]}, "actor", ROBOT.num_joints, **actor_cfg)
+    return actor_class(obs, {"actor": ["policy"]}, "actor", ROBOT.num_joints, **actor_cfg)
+
+
+def actor_from_checkpoint(state: dict):
+    """Rebuild the rsl_rl actor of a sim.train checkpoint and load its weights; returns the
+    deterministic ONNX-ready module (the Gaussian head's mean)."""
+    from sim.train import TrainConfig
+
+    saved = dict(state["config"])
+    saved["hidden"] = tuple(saved.get("hidden", TrainConfig.hidden))
+    actor = build_actor(TrainConfig(**saved))
     actor.load_state_dict(state["actor_state_dict"])
     return actor.as_onnx()
 

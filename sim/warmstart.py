@@ -154,19 +154,10 @@ def fit(mlp, x: np.ndarray, y: np.ndarray, epochs: int = 30, batch: int = 1024, 
 
 def build_actor_mlp(task_name: str, hidden: tuple[int, ...]):
     """The actor network exactly as sim.train builds it (its ``mlp`` is what we clone into)."""
-    import torch
-    from rsl_rl.utils import resolve_class
-    from tensordict import TensorDict
+    from sim.export import build_actor
+    from sim.train import TrainConfig
 
-    from puppet.control.observation import ObservationLayout
-    from sim.export import task_kind
-    from sim.train import TrainConfig, rsl_config
-
-    cfg = TrainConfig(task=task_name, hidden=hidden)
-    actor_class, actor_cfg = resolve_class(rsl_config(cfg)["actor"])
-    size = ObservationLayout.for_kind(task_kind(task_name)).size
-    obs = TensorDict({"policy": torch.zeros(1, size)}, batch_size=[1])
-    return actor_class(obs, {"actor": ["policy"]}, "actor", ROBOT.num_joints, **actor_cfg).mlp
+    return build_actor(TrainConfig(task=task_name, hidden=hidden)).mlp
 
 
 def warm_start(task_name: str = "standing", *, num_envs: int = 256, rounds: int = 4, steps: int = 150,
