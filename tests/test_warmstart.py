@@ -50,6 +50,21 @@ def test_controller_stands_where_holding_the_reference_falls(feedforward):
     assert np.all(balanced == 150)  # 3 s, every environment
 
 
+def test_controller_completes_a_happy_dance_from_its_start(feedforward):
+    # The roll loop once rocked the robot off its feet 1.3 s into the dance (gains too high).
+    task = make_task("happy_dance")
+    task.initial_phase = lambda rng, n: np.zeros(n)
+    env = PuppetEnv(task, EnvConfig(num_envs=8, seed=3, disturbances=False, randomize=False))
+    try:
+        env.reset(np.arange(8))
+        steps = env.max_episode_length - 1
+        survived = _steps_survived(env, BalanceController(feedforward), steps)
+        assert np.all(env.phase > 0.95)  # the dance really ran to its end
+    finally:
+        env.close()
+    assert np.all(survived == steps)
+
+
 def test_cloning_fits_the_controller_and_trains_from_it(tmp_path):
     from sim.train import TrainConfig, Trainer
 
