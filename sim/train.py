@@ -172,9 +172,10 @@ class Trainer:
         torch.save(state, tmp)
         tmp.replace(self.checkpoint_path)  # never leave a half-written checkpoint
 
-    def load(self, reset_critic: bool = False) -> bool:
+    def load(self, reset_critic: bool = False, inherit: tuple[str, ...] = ()) -> bool:
         """Resume from the checkpoint; ``reset_critic`` keeps the actor but starts a fresh critic
-        and optimiser (after a change of reward scale the old value function is useless)."""
+        and optimiser (after a change of reward scale the old value function is useless).
+        ``inherit``: config fields taken from the checkpoint's run instead of ``self.cfg``."""
         if not self.checkpoint_path.is_file():
             return False
         state = torch.load(self.checkpoint_path, weights_only=False)
@@ -183,6 +184,9 @@ class Trainer:
             if key in saved and tuple(np.atleast_1d(saved[key])) != tuple(np.atleast_1d(getattr(self.cfg, key))):
                 raise SystemExit(f"{self.checkpoint_path}: saved {key}={saved[key]!r} does not match "
                                  f"{getattr(self.cfg, key)!r}; use --fresh or another --checkpoint-dir")
+        for key in inherit:
+            if key in saved:
+                setattr(self.cfg, key, saved[key])
         load_cfg = {"actor": True, "critic": not reset_critic, "optimizer": not reset_critic,
                     "iteration": True, "rnd": False}
         self.alg.load(state, load_cfg, True)
@@ -318,8 +322,17 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
                    help="resume the actor only: fresh critic and optimiser (after a reward change)")
+    p.add_argument("--curriculum-iterations", type=int, default=None,
+                   help=f"iterations over which the disturbances ramp in (fresh runs: "
+                        f"{d.curriculum_iterations}, the paper's; resumed runs: the run's own)")
     a = p.parse_args(argv)
-    flags = {"fresh": a.fresh, "reset_critic": a.reset_critic}
+    # A resumed run keeps its own curriculum unless the flag is given again.
+    flags = {"fresh": a.fresh, "reset_critic": a.reset_critic,
+             "inherit": ("curriculum_iterations",) if a.curriculum_iterations is None else ()}
+    if a.curriculum_iterations is None:
+        a.curriculum_iterations = d.curriculum_iterations
+    elif a.curriculum_iterations < 1:
+        p.error(f"--curriculum-iterations must be at least 1, got {a.curriculum_iterations}")
     del a.fresh, a.reset_critic
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags
@@ -329,7 +342,7 @@ def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     cfg, flags = parse_args(argv)
     trainer = Trainer(cfg)
-    if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"]):
+    if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"], inherit=flags["inherit"]):
         log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
                  trainer.samples / 1e6)
     elif cfg.init_actor:

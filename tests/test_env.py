@@ -90,6 +90,28 @@ def test_training_smoke_run_raises_the_reward(tmp_path):
         t.env.close()
 
 
+def test_resumed_run_keeps_its_disturbance_curriculum(tmp_path):
+    from sim.train import Trainer, parse_args
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--iterations", "1", "--checkpoint-dir", str(tmp_path)]
+    cfg, flags = parse_args(base + ["--curriculum-iterations", "300", "--iterations", "2"])
+    first = Trainer(cfg)
+    first.train()
+    assert first.env.disturbances.scale == pytest.approx(1 / 300)  # set at iteration 1
+    cfg, flags = parse_args(base)  # resumed without the flag: the run's own 300
+    assert cfg.curriculum_iterations == 1500
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.curriculum_iterations == 300
+    cfg, flags = parse_args(base + ["--curriculum-iterations", "600"])  # given again: it wins
+    changed = Trainer(cfg)
+    assert changed.load(inherit=flags["inherit"]) and changed.cfg.curriculum_iterations == 600
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--curriculum-iterations", "0"])
+    for t in (first, resumed, changed):
+        t.env.close()
+
+
 @pytest.mark.parametrize("name", ["walking", "happy_dance", "excited", "jump", "tantrum", "wave", "spin",
                                   "stomp", "bow"])
 def test_every_task_resets_and_steps_without_nan(name):
