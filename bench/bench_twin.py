@@ -30,7 +30,7 @@ def twin_rtf(seconds: float) -> float:
     for i in range(steps):
         if i % SUBSTEPS == 0:
             ll.set_target(ROBOT.nominal[None])
-        twin.write_setpoints(ll.setpoint(twin.read_state().q[None])[0])
+        twin.write_setpoints(ll.setpoint(twin.read_joint_positions()[None])[0])
         twin.step()
     return seconds / (time.perf_counter() - start)
 

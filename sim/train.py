@@ -275,7 +275,9 @@ class Trainer:
                     "episode_length": float(np.mean(finished_lengths)) if finished_lengths else None,
                     "fall_rate_per_step": fell, "termination_rate_per_step": round(terminations, 5),
                     "zero_reward_fraction": round(zero_reward, 3),
-                    "command_scale": round(self.command_scale, 3), "learning_rate": float(self.alg.learning_rate),
+                    "command_scale": round(self.command_scale, 3),
+                    "disturbance_scale": round(self.env.disturbances.scale, 3) if self.env.disturbances else 0.0,
+                    "learning_rate": float(self.alg.learning_rate),
                     "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
                         self.alg.get_policy().distribution, "std") else None,
                     "losses": {k: float(v) for k, v in losses.items()},
@@ -284,9 +286,11 @@ class Trainer:
                 logf.write(json.dumps(record) + "\n")
                 logf.flush()
                 log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  zero %.2f  "
-                         "cmd %.2f  lr %.1e", self.iteration, self.samples / 1e6, record["steps_per_s"],
-                         sum(terms.values()), record["episode_length"] and round(record["episode_length"]),
-                         zero_reward, self.command_scale, record["learning_rate"])
+                         "cmd %.2f  dist %.2f  term/step %.1e  std %.3f  lr %.1e", self.iteration,
+                         self.samples / 1e6, record["steps_per_s"], sum(terms.values()),
+                         record["episode_length"] and round(record["episode_length"]), zero_reward,
+                         self.command_scale, record["disturbance_scale"], terminations,
+                         record["action_std"] or 0.0, record["learning_rate"])
                 if self.iteration % cfg.save_every == 0:
                     self.save()
                 if time.time() - start_wall > budget:

@@ -32,3 +32,16 @@ def test_wrenches_sum_per_body_and_scale_with_the_curriculum():
     np.testing.assert_allclose(w[:, torso], 0.5)  # one slot on the torso (long/small)
     np.testing.assert_allclose(w[:, foot], 0.5)
     assert w.shape == (2, len(p.bodies), 6)
+
+
+def test_step_reports_exactly_the_steps_that_change_the_wrenches():
+    p = DisturbanceProcess(3, ALL, np.random.default_rng(2))
+    before = p.wrenches()
+    switches = 0
+    for _ in range(6000):  # 10 s at 600 Hz
+        changed = p.step(1 / 600)
+        after = p.wrenches()
+        assert changed == (not np.array_equal(before, after))
+        switches += changed
+        before = after
+    assert switches > 10

@@ -67,6 +67,7 @@ class ActuatorModel:
         self.head_pd = np.array([robot.actuator(j).pd == "setpoint_error" for j in robot.joints])
         # Maximum setpoint deviation around the measured position that still allows full torque.
         self.max_setpoint_deviation = self.tau_max / self.kp
+        self._limit_span = self.qdot_max - self.qdot_tau_max
         shape = (num_envs, robot.num_joints)
         self.encoder_offset = np.zeros(shape)
         self.backlash = np.zeros(shape)
@@ -104,9 +105,11 @@ class ActuatorModel:
         Full torque up to qdot_tau_max in the direction of motion, then a linear
         ramp reaching zero at qdot_max; braking torque is always available.
         """
-        span = self.qdot_max - self.qdot_tau_max
-        upper = self.tau_max * np.clip((self.qdot_max - qdot) / span, 0.0, 1.0)
-        lower = -self.tau_max * np.clip((self.qdot_max + qdot) / span, 0.0, 1.0)
+        # minimum/maximum rather than np.clip: the same values without np.clip's call
+        # overhead, which dominates on the twin's (1, J) rows at 600 Hz.
+        span = self._limit_span
+        upper = self.tau_max * np.minimum(np.maximum((self.qdot_max - qdot) / span, 0.0), 1.0)
+        lower = -self.tau_max * np.minimum(np.maximum((self.qdot_max + qdot) / span, 0.0), 1.0)
         return lower, upper
 
     def friction(self, qdot: np.ndarray) -> np.ndarray:
@@ -120,7 +123,8 @@ class ActuatorModel:
         error_rate = np.where(self._has_prev_error[:, None], (error - self._prev_error) / dt, 0.0)
         self._prev_error = error
         self._has_prev_error[:] = True
-        return np.where(self.head_pd, kp * error + kd * error_rate, kp * error - kd * qdot)
+        # kp e + kd d(e)/dt for the servos, kp e - kd qdot for the drives, in one expression.
+        return kp * error + kd * np.where(self.head_pd, error_rate, -qdot)
 
     def joint_torque(
         self, setpoint: np.ndarray, q: np.ndarray, qdot: np.ndarray, dt: float
@@ -131,7 +135,8 @@ class ActuatorModel:
         before joint friction) and ``limits`` (the velocity-dependent limits it was held to)."""
         tau_m = self.motor_torque(setpoint, q, qdot, dt)
         self.limits = self.torque_limits(qdot)
-        self.drive_torque = np.clip(tau_m, *self.limits)
+        lower, upper = self.limits
+        self.drive_torque = np.minimum(np.maximum(tau_m, lower), upper)
         return self.drive_torque - self.friction(qdot), tau_m
 
     def measure(self, q: np.ndarray, qdot: np.ndarray, tau_m: np.ndarray) -> np.ndarray:

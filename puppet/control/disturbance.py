@@ -76,11 +76,12 @@ class DisturbanceProcess:
         self.wrench[ids] = 0.0
         self.timer[ids] = self.rng.uniform(*self._off, size=(n, len(self.slots)))
 
-    def step(self, dt: float) -> None:
+    def step(self, dt: float) -> bool:
+        """Advance the on/off timers by ``dt``; True when a slot switched (the wrenches changed)."""
         self.timer -= dt
         expired = self.timer <= 0.0
         if not expired.any():
-            return
+            return False
         turn_on = expired & ~self.active
         turn_off = expired & self.active
         env, slot = np.nonzero(turn_on)
@@ -94,6 +95,7 @@ class DisturbanceProcess:
             self.wrench[env, slot] = 0.0
             self.timer[env, slot] = self.rng.uniform(self._off[0][slot], self._off[1][slot])
         self.active ^= expired
+        return True
 
     def wrenches(self) -> np.ndarray:
         """(N, B, 6) summed world-frame wrench per body, times the curriculum scale."""

@@ -43,7 +43,8 @@ class RobotState:
 
 
 class RobotBackend(ABC):
-    """Five methods, called by the onboard loop at the low-level rate (600 Hz)."""
+    """The methods the onboard loop calls: the low-level ones at 600 Hz (write, step, the
+    joint encoders), the state estimate once per policy period (50 Hz)."""
 
     @abstractmethod
     def reset(self, qpos: np.ndarray | None = None) -> None:
@@ -61,6 +62,11 @@ class RobotBackend(ABC):
     @abstractmethod
     def read_state(self) -> RobotState:
         """The current state estimate."""
+
+    def read_joint_positions(self) -> np.ndarray:
+        """(J,) the measured joint positions: all the low-level path needs between policy
+        ticks. Backends override it when the full estimate costs more than the encoders."""
+        return self.read_state().q
 
     @abstractmethod
     def apply_show(self, show: ShowCommand) -> None:

@@ -1,11 +1,15 @@
 """The low-level path for one robot without numpy's per-call overhead on (1, J) arrays.
 
-``SingleLowLevel`` is ``LowLevelController`` with ``num_envs = 1`` and a
-``setpoint`` that does the very same arithmetic, in the same order, on (J,)
-rows: it is bit-for-bit identical (tests/test_onboard_fastpath.py checks it
-against the vectorised controller) and about three times cheaper, which is
-most of the 50 Hz tick's cost without physics. State stays in the base
-class's (1, J) arrays, so ``reset`` and ``set_target`` are shared.
+``SingleLowLevel`` is ``LowLevelController`` with ``num_envs = 1``. Within one
+policy period nothing the filter sees depends on the measurement: its input is
+the first-order hold from the previous to the current target. So the period's
+filter outputs and states are one linear map of (z1, z2, previous, current) at
+its start, computed in a single matrix product on the period's first
+setpoint; each 600 Hz setpoint is then a row lookup and the clip around the
+measured position. The result equals the vectorised controller to rounding
+(tests/test_onboard_fastpath.py) at a fraction of the cost, which is most of
+the 50 Hz tick's without physics. State stays in the base class's (1, J)
+arrays, so ``reset`` and ``set_target`` are shared.
 """
 
 from __future__ import annotations
@@ -16,27 +20,43 @@ from puppet.control.lowlevel import LowLevelController
 from puppet.robot import SUBSTEPS
 
 
+def period_map(b: np.ndarray, a: np.ndarray, steps: int = SUBSTEPS) -> np.ndarray:
+    """(3, steps, 4): filter output y_k and state z1_k, z2_k after hold step k = 1..steps,
+    as coefficients of (z1, z2, previous, current) at the period's start.
+
+    The biquad recursion of ``LowPassFilter`` run on coefficient vectors instead of values.
+    """
+    z1, z2, previous, current = np.eye(4)
+    out = np.zeros((3, steps, 4))
+    for k in range(steps):
+        w = (k + 1) / steps
+        held = previous + w * (current - previous)
+        y = b[0] * held + z1
+        z1, z2 = b[1] * held - a[1] * y + z2, b[2] * held - a[2] * y
+        out[:, k] = y, z1, z2
+    return out
+
+
 class SingleLowLevel(LowLevelController):
     """One robot. ``setpoint(q_measured (J,) or (1, J)) -> (1, J)``, like the base class."""
 
     def __init__(self, max_deviation: np.ndarray | None = None, **kw):
         super().__init__(1, max_deviation, **kw)
-        b, a = self.filter.b, self.filter.a
-        self._b = (float(b[0]), float(b[1]), float(b[2]))
-        self._a = (float(a[1]), float(a[2]))
+        self._map = period_map(self.filter.b, self.filter.a).reshape(3 * SUBSTEPS, 4)
+        self._period = np.zeros((3, SUBSTEPS, self.robot.num_joints))
 
     def setpoint(self, q_measured: np.ndarray) -> np.ndarray:
+        k = int(self.substep[0])
         self.substep += 1
-        w = min(int(self.substep[0]), SUBSTEPS) / SUBSTEPS
-        prev, cur = self.previous[0], self.current[0]
-        held = prev + w * (cur - prev)
         f = self.filter
-        b0, b1, b2 = self._b
-        a1, a2 = self._a
-        z1, z2 = f.z1[0], f.z2[0]
-        y = b0 * held + z1
-        f.z1 = (b1 * held - a1 * y + z2)[None]
-        f.z2 = (b2 * held - a2 * y)[None]
+        if k == 0:
+            start = np.concatenate([f.z1, f.z2, self.previous, self.current])
+            self._period = (self._map @ start).reshape(3, SUBSTEPS, -1)
+        if k < SUBSTEPS:
+            y = self._period[0, k]
+            f.z1, f.z2 = self._period[1, k:k + 1].copy(), self._period[2, k:k + 1].copy()
+        else:  # a late tick: the hold stays at the current target
+            y = f(self.current)[0]
         q = np.asarray(q_measured, dtype=float).reshape(-1)
         m = self.max_deviation
         return np.minimum(np.maximum(y, q - m), q + m)[None]

@@ -9,7 +9,8 @@ environment's step:
 3. policies running: the switcher applies its rules and the active policy acts
    (a failed or non-finite action never reaches the drives: the last target
    is held and the fault handled); then SUBSTEPS x (setpoint from the measured
-   q through the shared low-level controller, write, step the backend);
+   q through the shared low-level controller, write, step the backend) and one
+   state estimate;
    frozen: the safety's setpoints (homing, if asked) with its gain scale;
 4. path frame and phase advance (shared code) after the low-level steps;
 5. show functions, gear sound and audio up to now, temperature and battery
@@ -230,12 +231,14 @@ class OnboardLoop:
             target = self.lowlevel.current[0].copy()
             self._policy_failed(sw.mode, e)
         self.lowlevel.set_target(target[None])
-        backend, state = self.backend, self.state
+        backend, q = self.backend, self.state.q
         for _ in range(SUBSTEPS):
-            sp = self.lowlevel.setpoint(state.q[None])[0]
+            sp = self.lowlevel.setpoint(q[None])[0]
             backend.write_setpoints(sp, 1.0)
             backend.step()
-            state = backend.read_state()
+            q = backend.read_joint_positions()
+        # The state estimate runs at the policy rate, as the training environment observes it.
+        state = backend.read_state()
         self.setpoints, self.state = sp, state
         if self.safety.runs_policy and sw.mode in self.library:
             sw.advance(state)

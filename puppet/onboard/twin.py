@@ -122,8 +122,8 @@ class MujocoTwin(RobotBackend):
         lower, upper = self.actuators.limits
         self._tau_limits = (lower[0], upper[0])
         d.ctrl[idx.ctrl] = tau[0]
-        if self.disturbances:
-            self.disturbances.step(self.dt)
+        # The wrenches change only when a slot switches on or off (every second or so).
+        if self.disturbances and self.disturbances.step(self.dt):
             d.xfrc_applied[self._disturbed_bodies] = self.disturbances.wrenches()[0]
         mujoco.mj_step(self.model, d)
         self._tau, self._tau_m = self.actuators.drive_torque[0], tau_m[0]
@@ -154,6 +154,10 @@ class MujocoTwin(RobotBackend):
             body_ground_contact=body_down,
             self_collision=self_collision,
         )
+
+    def read_joint_positions(self) -> np.ndarray:
+        # The encoder reading of the last step; no estimator noise is drawn for it.
+        return self._q_measured.copy()
 
     def apply_show(self, show: ShowCommand) -> None:
         s = show.clamped()

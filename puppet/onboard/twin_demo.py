@@ -76,7 +76,7 @@ class TwinDemo:
         self.lowlevel.set_target(demo_target(t, self.fixed_base)[None])
         self.twin.apply_show(demo_show(t))
         for _ in range(SUBSTEPS):
-            q = self.twin.read_state().q
+            q = self.twin.read_joint_positions()
             self.twin.write_setpoints(self.lowlevel.setpoint(q[None])[0])
             self.twin.step()
 

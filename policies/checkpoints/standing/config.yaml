@@ -10,7 +10,7 @@ init_std: 0.25
 iterations: 100000
 budget_minutes: 0.0
 save_every: 10
-curriculum_iterations: 1500
+curriculum_iterations: 1200
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
