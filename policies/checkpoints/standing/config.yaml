@@ -10,11 +10,11 @@ init_std: 0.25
 iterations: 100000
 budget_minutes: 0.0
 save_every: 10
-curriculum_iterations: 1200
+curriculum_iterations: 1000
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/standing
 init_actor: ''
 critic_warmup_iterations: 0
