@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from puppet.control.lowlevel import LowLevelController
+from puppet.control.lowlevel import LowLevelController, LowPassFilter
 from puppet.robot import SUBSTEPS
 
 
@@ -24,16 +24,15 @@ def period_map(b: np.ndarray, a: np.ndarray, steps: int = SUBSTEPS) -> np.ndarra
     """(3, steps, 4): filter output y_k and state z1_k, z2_k after hold step k = 1..steps,
     as coefficients of (z1, z2, previous, current) at the period's start.
 
-    The biquad recursion of ``LowPassFilter`` run on coefficient vectors instead of values.
+    ``LowPassFilter`` itself, run on coefficient vectors instead of values.
     """
-    z1, z2, previous, current = np.eye(4)
+    f = LowPassFilter((4,))
+    f.b, f.a = b, a
+    f.z1, f.z2, previous, current = np.eye(4)
     out = np.zeros((3, steps, 4))
     for k in range(steps):
         w = (k + 1) / steps
-        held = previous + w * (current - previous)
-        y = b[0] * held + z1
-        z1, z2 = b[1] * held - a[1] * y + z2, b[2] * held - a[2] * y
-        out[:, k] = y, z1, z2
+        out[:, k] = f(previous + w * (current - previous)), f.z1, f.z2
     return out
 
 
