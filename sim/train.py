@@ -65,6 +65,10 @@ class TrainConfig:
     # function does not steer the actor away from a policy that already balances.
     init_actor: str = ""
     critic_warmup_iterations: int = 0
+    # The adaptive schedule sets one rate for actor and critic from the actor's KL; once the
+    # action std is small that rate sits at rsl_rl's floor (1e-5) and the value function barely
+    # learns. The critic steps at no less than this rate (0: the shared rate, as rsl_rl does).
+    critic_min_learning_rate: float = 1e-4
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -118,6 +122,21 @@ class RslEnv:
         return self._obs, torch.from_numpy(reward.astype(np.float32)), dones, extras
 
 
+class CriticFloorAdam(torch.optim.Adam):
+    """Adam over two parameter groups, the actor's and the critic's, whose critic group never
+    steps at a rate below ``critic_min_lr`` (rsl_rl writes its scheduled rate into every group
+    before each step)."""
+
+    def __init__(self, actor_params, critic_params, lr: float, critic_min_lr: float):
+        super().__init__([{"params": list(actor_params)}, {"params": list(critic_params)}], lr=lr)
+        self.critic_min_lr = critic_min_lr
+
+    def step(self, closure=None):
+        critic = self.param_groups[1]
+        critic["lr"] = max(critic["lr"], self.critic_min_lr)
+        return super().step(closure)
+
+
 def git_commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
@@ -138,6 +157,9 @@ class Trainer:
         self.vec = RslEnv(self.env)
         self.rsl_cfg = rsl_config(cfg)
         self.alg = PPO.construct_algorithm(self.vec.get_observations(), self.vec, self.rsl_cfg, "cpu")
+        if cfg.critic_min_learning_rate > 0:
+            self.alg.optimizer = CriticFloorAdam(self.alg.actor.parameters(), self.alg.critic.parameters(),
+                                                 cfg.learning_rate, cfg.critic_min_learning_rate)
         self.iteration = 0
         self.samples = 0
         self.command_scale = cfg.command_scale_start
@@ -187,6 +209,8 @@ class Trainer:
         for key in inherit:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
+        if not reset_critic:
+            self._adapt_saved_critic(state)
         load_cfg = {"actor": True, "critic": not reset_critic, "optimizer": not reset_critic,
                     "iteration": True, "rnd": False}
         self.alg.load(state, load_cfg, True)
@@ -195,6 +219,42 @@ class Trainer:
         self.wall_seconds = state["wall_seconds"]
         self.command_scale = state.get("command_scale", self.cfg.command_scale_start)
         return True
+
+    def _adapt_saved_critic(self, state: dict) -> None:
+        """Fit a checkpoint's critic and optimiser state to this run, in place.
+
+        - Parameter groups: one shared group (rsl_rl's, or critic_min_learning_rate 0) and the
+          actor/critic pair of CriticFloorAdam convert into each other.
+        - A critic input that has grown since (inputs are only ever appended: the disturbance
+          wrenches were) gets zero weights for the new inputs, with zero optimiser moments, so
+          the value function is unchanged until it learns to use them.
+        """
+        opt = state["optimizer_state_dict"]
+        groups = opt["param_groups"]
+        ids = [i for g in groups for i in g["params"]]
+        now = self.alg.optimizer.param_groups
+        if len(groups) != len(now):
+            n_actor = len(now[0]["params"])
+            opt["param_groups"] = ([dict(groups[0], params=ids[:n_actor]), dict(groups[0], params=ids[n_actor:])]
+                                   if len(now) == 2 else [dict(groups[0], params=ids)])
+        first = self.alg.critic.mlp[0]
+        key = "mlp.0.weight"
+        saved = state["critic_state_dict"][key]
+        grow = first.in_features - saved.shape[1]
+        if grow < 0:
+            raise SystemExit(f"{self.checkpoint_path}: its critic takes {saved.shape[1]} inputs, more than this "
+                             f"run's {first.in_features}; use --fresh or --reset-critic")
+        if grow == 0:
+            return
+        log.info("critic input grew from %d to %d: the new inputs start with zero weights",
+                 saved.shape[1], first.in_features)
+        pad = lambda t: torch.cat([t, t.new_zeros(t.shape[0], grow)], dim=1)  # noqa: E731
+        state["critic_state_dict"][key] = pad(saved)
+        params = [p for g in now for p in g["params"]]
+        moments = opt["state"].get(ids[next(i for i, p in enumerate(params) if p is first.weight)], {})
+        for name in ("exp_avg", "exp_avg_sq"):
+            if name in moments:
+                moments[name] = pad(moments[name])
 
     def init_actor(self, path: Path | str) -> None:
         """Start the actor's mean network from a sim.warmstart file."""
@@ -278,6 +338,7 @@ class Trainer:
                     "command_scale": round(self.command_scale, 3),
                     "disturbance_scale": round(self.env.disturbances.scale, 3) if self.env.disturbances else 0.0,
                     "learning_rate": float(self.alg.learning_rate),
+                    "critic_learning_rate": float(self.alg.optimizer.param_groups[-1]["lr"]),
                     "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
                         self.alg.get_policy().distribution, "std") else None,
                     "losses": {k: float(v) for k, v in losses.items()},
@@ -322,6 +383,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--fresh", action="store_true", help="do not resume from an existing checkpoint")
     p.add_argument("--init-std", type=float, default=d.init_std, help="initial action noise of a fresh actor")
     p.add_argument("--init-actor", default="", help="fresh runs: start the actor from a sim.warmstart file")
+    p.add_argument("--critic-min-learning-rate", type=float, default=d.critic_min_learning_rate,
+                   help="the critic's learning-rate floor under the adaptive schedule (0: shared rate)")
     p.add_argument("--critic-warmup", type=int, default=d.critic_warmup_iterations,
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",

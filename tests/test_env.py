@@ -35,9 +35,36 @@ def test_critic_observation_is_the_noise_free_runtime_observation(standing_env):
     expected = observation.build_observation(
         env.layout, pos, quat, rotate_inverse(quat, linvel), env.physics.qvel[:, 3:6], env.q, env.qdot,
         env.action_prev1, env.action_prev2, env.path_frame, env.phase, env.command)
-    np.testing.assert_allclose(critic[:, :-1], expected)
-    np.testing.assert_allclose(critic[:, -1], env.friction)
+    n = expected.shape[1]
+    np.testing.assert_allclose(critic[:, :n], expected)
+    np.testing.assert_allclose(critic[:, n], env.friction)
+    assert critic.shape[1] == n + 1 + 6 * len(env_module.WRENCH_BODIES)
     assert actor.shape == expected.shape and not np.allclose(actor, expected)  # sensor noise
+
+
+def test_critic_sees_the_disturbance_wrenches_in_the_torso_frame():
+    env = PuppetEnv(StandTask(), EnvConfig(num_envs=3, seed=4))
+    d = env.disturbances
+    d.scale = 0.5
+    head = d.bodies.index("head")
+    d.wrench[:] = 0.0
+    d.wrench[1, [i for i, (_, b) in enumerate(d.slots) if b == "head"][0]] = [4.0, -2.0, 1.0, 0.2, 0.1, -0.3]
+    _, critic = env.observations()
+    wrenches = critic[:, env.layout.size + 1:].reshape(3, len(env_module.WRENCH_BODIES), 6)
+    assert np.count_nonzero(wrenches[[0, 2]]) == 0
+    quat = env.torso()[1][1]
+    world = d.wrenches()[1, head]
+    np.testing.assert_allclose(world, [2.0, -1.0, 0.5, 0.1, 0.05, -0.15])  # times the curriculum scale
+    got = wrenches[1, env_module.WRENCH_BODIES.index("head")]
+    np.testing.assert_allclose(got[:3], rotate_inverse(quat, world[:3]) * env_module.WRENCH_FORCE_SCALE, rtol=1e-6)
+    np.testing.assert_allclose(got[3:], rotate_inverse(quat, world[3:]), rtol=1e-6)
+    assert np.count_nonzero(np.delete(wrenches[1], env_module.WRENCH_BODIES.index("head"), axis=0)) == 0
+    # Without disturbances the critic input keeps its size, with zeros.
+    calm = PuppetEnv(StandTask(), EnvConfig(num_envs=2, seed=4, disturbances=False))
+    assert calm.observations()[1].shape[1] == critic.shape[1]
+    assert np.count_nonzero(calm.observations()[1][:, env.layout.size + 1:]) == 0
+    env.close()
+    calm.close()
 
 
 def test_steps_without_nan_and_resets_fallen_robots(standing_env):
@@ -87,6 +114,60 @@ def test_training_smoke_run_raises_the_reward(tmp_path):
         assert torch.equal(value, saved["actor_state_dict"][name])
     assert any(not torch.equal(v, saved["critic_state_dict"][k]) for k, v in state["critic_state_dict"].items())
     for t in (trainer, again, fresh_critic):
+        t.env.close()
+
+
+def test_the_critic_learns_at_its_floor_while_the_actor_follows_the_schedule(tmp_path):
+    from sim.train import CriticFloorAdam, TrainConfig, Trainer
+
+    cfg = TrainConfig(task="standing", num_envs=16, steps_per_env=4, hidden=(16,), iterations=1,
+                      learning_rate=1e-5, critic_min_learning_rate=3e-4, checkpoint_dir=str(tmp_path))
+    trainer = Trainer(cfg)
+    assert isinstance(trainer.alg.optimizer, CriticFloorAdam)
+    critic_before = [p.detach().clone() for p in trainer.alg.critic.parameters()]
+    trainer.train()
+    actor_group, critic_group = trainer.alg.optimizer.param_groups
+    assert actor_group["lr"] == pytest.approx(trainer.alg.learning_rate) and actor_group["lr"] < 3e-4
+    assert critic_group["lr"] == 3e-4
+    assert any(not np.allclose(a.numpy(), b.detach().numpy()) for a, b in
+               zip(critic_before, trainer.alg.critic.parameters()))
+    record = json.loads((tmp_path / "log.jsonl").read_text().splitlines()[-1])
+    assert record["critic_learning_rate"] == 3e-4
+    trainer.env.close()
+
+
+def test_a_checkpoint_with_a_narrower_critic_input_resumes_with_the_same_values(tmp_path):
+    """Checkpoints from before the critic saw the wrenches (and before its own rate floor:
+    one shared optimiser group) resume; the appended inputs start with zero weights."""
+    import torch
+
+    from sim.train import TrainConfig, Trainer
+
+    old = Trainer(TrainConfig(task="standing", num_envs=8, steps_per_env=4, hidden=(16,), iterations=1,
+                              critic_min_learning_rate=0.0, checkpoint_dir=str(tmp_path)))
+    old.train()
+    state = torch.load(old.checkpoint_path, weights_only=False)
+    assert len(state["optimizer_state_dict"]["param_groups"]) == 1
+    extra = 6 * len(env_module.WRENCH_BODIES)
+    weight = state["critic_state_dict"]["mlp.0.weight"]
+    state["critic_state_dict"]["mlp.0.weight"] = weight[:, :-extra]
+    first = len(list(old.alg.actor.parameters()))  # the critic's first weight, in optimiser order
+    for name in ("exp_avg", "exp_avg_sq"):
+        state["optimizer_state_dict"]["state"][first][name] = state["optimizer_state_dict"]["state"][first][name][:, :-extra]
+    torch.save(state, old.checkpoint_path)
+
+    resumed = Trainer(TrainConfig(task="standing", num_envs=8, steps_per_env=4, hidden=(16,), iterations=2,
+                                  checkpoint_dir=str(tmp_path)))
+    assert resumed.load() and len(resumed.alg.optimizer.param_groups) == 2
+    obs = torch.from_numpy(resumed.env.observations()[1])
+    obs[:, -extra:] = torch.randn(obs.shape[0], extra)
+    narrow = torch.nn.functional.linear(obs[:, :-extra], weight[:, :-extra], state["critic_state_dict"]["mlp.0.bias"])
+    torch.testing.assert_close(resumed.alg.critic.mlp[0](obs), narrow)
+    resumed.train()  # the padded optimiser moments step
+    grown = Trainer(TrainConfig(task="standing", num_envs=8, steps_per_env=4, hidden=(16,),
+                                critic_min_learning_rate=0.0, checkpoint_dir=str(tmp_path)))
+    assert grown.load() and len(grown.alg.optimizer.param_groups) == 1  # and back to one group
+    for t in (old, resumed, grown):
         t.env.close()
 
 

@@ -74,7 +74,7 @@ def test_runtime_builds_the_training_observation_and_path_frame(policies, feet):
     sw.action_prev1, sw.action_prev2 = env.action_prev1[0].copy(), env.action_prev2[0].copy()
     sw.set_commands(stand=StandCommand.from_array(env.command[0]))
     _, critic = env.observations()
-    np.testing.assert_array_equal(sw.observation(state), critic[0, :-1])
+    np.testing.assert_array_equal(sw.observation(state), critic[0, :env.layout.size])
 
     # One standing period of path-frame dynamics, as the training task does it. (After a
     # step the training sensors are those of the step's start, 1/600 s old: hence atol.)

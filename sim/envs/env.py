@@ -33,6 +33,10 @@ from sim.envs.rewards import RewardInputs, weighted_reward
 
 log = logging.getLogger(__name__)
 DT = POLICY_DT
+# Bodies whose disturbance wrenches the critic sees (every category's, so the critic input
+# has one size with or without disturbances).
+WRENCH_BODIES = tuple(dict.fromkeys(b for c in ALL for b in c.bodies))
+WRENCH_FORCE_SCALE = 0.1  # critic input per N; torques enter in N m
 
 
 @dataclass
@@ -85,6 +89,7 @@ class PuppetEnv:
         self.disturbances = DisturbanceProcess(n, ALL, self.rng, scale=0.0) if self.cfg.disturbances else None
         if self.disturbances:
             self._disturbed = np.array([self.model.body(b).id for b in self.disturbances.bodies])
+            self._critic_wrench_slots = np.array([self.disturbances.bodies.index(b) for b in WRENCH_BODIES])
         self._floor = self.model.geom("floor").id
         self._soles = np.array([self.model.geom(f"{side}_sole_{part}").id
                                 for side in ("left", "right") for part in ("in", "out")])
@@ -257,7 +262,8 @@ class PuppetEnv:
 
     # -- observations -----------------------------------------------------------------------
     def observations(self) -> tuple[np.ndarray, np.ndarray]:
-        """(actor obs with sensor noise, privileged critic obs: noise-free obs + friction)."""
+        """(actor obs with sensor noise, privileged critic obs: noise-free obs, friction and the
+        disturbance wrenches)."""
         pos, quat, linvel, angvel = self.torso()
         linvel_body = rotate_inverse(quat, linvel)
         angvel_body = self.physics.qvel[:, 3:6]
@@ -265,10 +271,25 @@ class PuppetEnv:
         common = dict(action_prev1=self.action_prev1, action_prev2=self.action_prev2,
                       path_frame=self.path_frame, phase=self.phase, command=self.command)
         clean = build_observation(self.layout, pos, quat, linvel_body, angvel_body, self.q, self.qdot, **common)
-        quat, linvel_body, angvel_body, qdot = noise.apply(rng, quat, linvel_body, angvel_body, self.qdot)
-        actor = build_observation(self.layout, pos, quat, linvel_body, angvel_body, self.q_measured, qdot, **common)
-        critic = np.concatenate([clean, self.friction[:, None].astype(np.float32)], axis=1)
+        sensed = noise.apply(rng, quat, linvel_body, angvel_body, self.qdot)  # quat, linvel, angvel, qdot
+        actor = build_observation(self.layout, pos, *sensed[:3], self.q_measured, sensed[3], **common)
+        critic = np.concatenate([clean, self.friction[:, None].astype(np.float32), self.critic_wrenches(quat)],
+                                axis=1)
         return actor, critic
+
+    def critic_wrenches(self, torso_quat: np.ndarray) -> np.ndarray:
+        """(N, 6 B) the disturbance wrench on each of WRENCH_BODIES in the torso frame (force
+        times WRENCH_FORCE_SCALE, torque), zeros without disturbances. Privileged, critic only:
+        the pushes are inputs of the simulation that the policy has to infer from their effect,
+        and a value function that knows them can tell a bad state from a pushed one."""
+        n = self.num_envs
+        if not self.disturbances:
+            return np.zeros((n, 6 * len(WRENCH_BODIES)), dtype=np.float32)
+        w = self.disturbances.wrenches()[:, self._critic_wrench_slots]
+        q = torso_quat[:, None, :]
+        force = rotate_inverse(q, w[..., :3]) * WRENCH_FORCE_SCALE
+        torque = rotate_inverse(q, w[..., 3:])
+        return np.concatenate([force, torque], axis=-1).reshape(n, -1).astype(np.float32)
 
     def close(self) -> None:
         self.physics.close()
