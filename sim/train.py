@@ -36,6 +36,7 @@ from tensordict import TensorDict
 
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import make_task
+from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
 
 log = logging.getLogger("sim.train")
 REPO = Path(__file__).resolve().parents[1]
@@ -69,12 +70,17 @@ class TrainConfig:
     # action std is small that rate sits at rsl_rl's floor (1e-5) and the value function barely
     # learns. The critic steps at no less than this rate (0: the shared rate, as rsl_rl does).
     critic_min_learning_rate: float = 1e-4
+    # Left-right mirror augmentation (sim/symmetry.py) for standing and walking; episodic
+    # motions are not symmetric and train without it.
+    symmetry: bool = True
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
 
 
-def rsl_config(cfg: TrainConfig) -> dict:
+def rsl_config(cfg: TrainConfig, symmetric: bool = False) -> dict:
+    """rsl_rl's configuration; ``symmetric``: the task is left-right symmetric (mirror
+    augmentation when ``cfg.symmetry``)."""
     mlp = {"class_name": "rsl_rl.models.MLPModel", "hidden_dims": list(cfg.hidden), "activation": "elu",
            "obs_normalization": False}
     return {
@@ -85,6 +91,8 @@ def rsl_config(cfg: TrainConfig) -> dict:
             "num_learning_epochs": 5, "num_mini_batches": 4, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
             "value_loss_coef": 1.0, "entropy_coef": 0.0, "learning_rate": cfg.learning_rate,
             "max_grad_norm": 1.0, "schedule": "adaptive", "desired_kl": 0.01, "use_clipped_value_loss": True,
+            "symmetry_cfg": {"use_data_augmentation": True, "use_mirror_loss": False,
+                             "data_augmentation_func": augment} if cfg.symmetry and symmetric else None,
         },
         "actor": {**mlp, "distribution_cfg": {"class_name": "rsl_rl.modules.distribution.GaussianDistribution",
                                               "init_std": cfg.init_std}},
@@ -155,7 +163,10 @@ class Trainer:
         self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
                                                             num_threads=cfg.num_threads))
         self.vec = RslEnv(self.env)
-        self.rsl_cfg = rsl_config(cfg)
+        symmetric = self.env.layout.kind in SYMMETRIC_KINDS
+        if symmetric:
+            self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
+        self.rsl_cfg = rsl_config(cfg, symmetric)
         self.alg = PPO.construct_algorithm(self.vec.get_observations(), self.vec, self.rsl_cfg, "cpu")
         if cfg.critic_min_learning_rate > 0:
             self.alg.optimizer = CriticFloorAdam(self.alg.actor.parameters(), self.alg.critic.parameters(),
@@ -385,6 +396,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--init-actor", default="", help="fresh runs: start the actor from a sim.warmstart file")
     p.add_argument("--critic-min-learning-rate", type=float, default=d.critic_min_learning_rate,
                    help="the critic's learning-rate floor under the adaptive schedule (0: shared rate)")
+    p.add_argument("--no-symmetry", action="store_false", dest="symmetry",
+                   help="train standing or walking without left-right mirror augmentation")
     p.add_argument("--critic-warmup", type=int, default=d.critic_warmup_iterations,
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
