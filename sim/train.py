@@ -71,16 +71,21 @@ class TrainConfig:
     # learns. The critic steps at no less than this rate (0: the shared rate, as rsl_rl does).
     critic_min_learning_rate: float = 1e-4
     # Left-right mirror augmentation (sim/symmetry.py) for standing and walking; episodic
-    # motions are not symmetric and train without it.
+    # motions are not symmetric and train without it. A resumed run keeps its own setting:
+    # the mirror images of an asymmetric policy's samples lie far outside its action
+    # distribution (PPO ratios of 1e-30 and less), so switching it on mid-run does harm.
     symmetry: bool = True
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
 
 
-def rsl_config(cfg: TrainConfig, symmetric: bool = False) -> dict:
-    """rsl_rl's configuration; ``symmetric``: the task is left-right symmetric (mirror
-    augmentation when ``cfg.symmetry``)."""
+# Config fields a resumed run inherits from its checkpoint (unless given again), and their
+# values for checkpoints saved before the field existed.
+INHERITED = {"curriculum_iterations": None, "symmetry": False}
+
+
+def rsl_config(cfg: TrainConfig) -> dict:
     mlp = {"class_name": "rsl_rl.models.MLPModel", "hidden_dims": list(cfg.hidden), "activation": "elu",
            "obs_normalization": False}
     return {
@@ -91,8 +96,6 @@ def rsl_config(cfg: TrainConfig, symmetric: bool = False) -> dict:
             "num_learning_epochs": 5, "num_mini_batches": 4, "clip_param": 0.2, "gamma": 0.99, "lam": 0.95,
             "value_loss_coef": 1.0, "entropy_coef": 0.0, "learning_rate": cfg.learning_rate,
             "max_grad_norm": 1.0, "schedule": "adaptive", "desired_kl": 0.01, "use_clipped_value_loss": True,
-            "symmetry_cfg": {"use_data_augmentation": True, "use_mirror_loss": False,
-                             "data_augmentation_func": augment} if cfg.symmetry and symmetric else None,
         },
         "actor": {**mlp, "distribution_cfg": {"class_name": "rsl_rl.modules.distribution.GaussianDistribution",
                                               "init_std": cfg.init_std}},
@@ -159,18 +162,19 @@ class Trainer:
 
         torch.manual_seed(cfg.seed)
         torch.set_num_threads(max(1, cfg.num_threads))
+        torch.set_flush_denormal(True)  # subnormal floats make CPU arithmetic many times slower
         self.cfg = cfg
         self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
                                                             num_threads=cfg.num_threads))
         self.vec = RslEnv(self.env)
-        symmetric = self.env.layout.kind in SYMMETRIC_KINDS
-        if symmetric:
+        if self.env.layout.kind in SYMMETRIC_KINDS:
             self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
-        self.rsl_cfg = rsl_config(cfg, symmetric)
+        self.rsl_cfg = rsl_config(cfg)
         self.alg = PPO.construct_algorithm(self.vec.get_observations(), self.vec, self.rsl_cfg, "cpu")
         if cfg.critic_min_learning_rate > 0:
             self.alg.optimizer = CriticFloorAdam(self.alg.actor.parameters(), self.alg.critic.parameters(),
                                                  cfg.learning_rate, cfg.critic_min_learning_rate)
+        self._set_symmetry()
         self.iteration = 0
         self.samples = 0
         self.command_scale = cfg.command_scale_start
@@ -218,8 +222,10 @@ class Trainer:
                 raise SystemExit(f"{self.checkpoint_path}: saved {key}={saved[key]!r} does not match "
                                  f"{getattr(self.cfg, key)!r}; use --fresh or another --checkpoint-dir")
         for key in inherit:
-            if key in saved:
-                setattr(self.cfg, key, saved[key])
+            value = saved.get(key, INHERITED[key])
+            if value is not None:
+                setattr(self.cfg, key, value)
+        self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)
         load_cfg = {"actor": True, "critic": not reset_critic, "optimizer": not reset_critic,
@@ -230,6 +236,13 @@ class Trainer:
         self.wall_seconds = state["wall_seconds"]
         self.command_scale = state.get("command_scale", self.cfg.command_scale_start)
         return True
+
+    def _set_symmetry(self) -> None:
+        """rsl_rl's Symmetry extension (mirror augmentation) on or off, per cfg and task."""
+        from rsl_rl.extensions import Symmetry
+
+        on = self.cfg.symmetry and hasattr(self.vec, "mirror")
+        self.alg.symmetry = Symmetry(self.vec, augment, use_data_augmentation=True) if on else None
 
     def _adapt_saved_critic(self, state: dict) -> None:
         """Fit a checkpoint's critic and optimiser state to this run, in place.
@@ -396,8 +409,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--init-actor", default="", help="fresh runs: start the actor from a sim.warmstart file")
     p.add_argument("--critic-min-learning-rate", type=float, default=d.critic_min_learning_rate,
                    help="the critic's learning-rate floor under the adaptive schedule (0: shared rate)")
-    p.add_argument("--no-symmetry", action="store_false", dest="symmetry",
-                   help="train standing or walking without left-right mirror augmentation")
+    p.add_argument("--symmetry", action=argparse.BooleanOptionalAction, default=None,
+                   help="left-right mirror augmentation for standing and walking (fresh runs: on; "
+                        "resumed runs: the run's own)")
     p.add_argument("--critic-warmup", type=int, default=d.critic_warmup_iterations,
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
@@ -406,12 +420,12 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    help=f"iterations over which the disturbances ramp in (fresh runs: "
                         f"{d.curriculum_iterations}, the paper's; resumed runs: the run's own)")
     a = p.parse_args(argv)
-    # A resumed run keeps its own curriculum unless the flag is given again.
+    # A resumed run keeps its own curriculum and symmetry unless the flag is given again.
     flags = {"fresh": a.fresh, "reset_critic": a.reset_critic,
-             "inherit": ("curriculum_iterations",) if a.curriculum_iterations is None else ()}
-    if a.curriculum_iterations is None:
-        a.curriculum_iterations = d.curriculum_iterations
-    elif a.curriculum_iterations < 1:
+             "inherit": tuple(k for k in INHERITED if getattr(a, k) is None)}
+    for key in flags["inherit"]:
+        setattr(a, key, getattr(d, key))
+    if a.curriculum_iterations < 1:
         p.error(f"--curriculum-iterations must be at least 1, got {a.curriculum_iterations}")
     del a.fresh, a.reset_critic
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})

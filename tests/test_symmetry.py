@@ -162,3 +162,30 @@ def test_training_mirrors_standing_batches_but_not_episodic_ones(tmp_path):
     assert plain.alg.symmetry is None and jump.alg.symmetry is None
     for t in (standing, plain, jump):
         t.env.close()
+
+
+def test_a_resumed_run_keeps_the_symmetry_setting_it_was_trained_with(tmp_path):
+    import torch
+
+    from sim.train import Trainer, parse_args
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16", "--iterations", "1",
+            "--checkpoint-dir", str(tmp_path)]
+    cfg, flags = parse_args(base + ["--no-symmetry"])
+    first = Trainer(cfg)
+    first.train()
+    cfg, flags = parse_args(base)
+    assert cfg.symmetry  # the default for fresh runs
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and not resumed.cfg.symmetry and resumed.alg.symmetry is None
+    # A checkpoint from before the setting existed trained without it.
+    state = torch.load(first.checkpoint_path, weights_only=False)
+    del state["config"]["symmetry"]
+    torch.save(state, first.checkpoint_path)
+    legacy = Trainer(parse_args(base)[0])
+    assert legacy.load(inherit=flags["inherit"]) and legacy.alg.symmetry is None
+    cfg, flags = parse_args(base + ["--symmetry"])  # given again: it wins
+    switched = Trainer(cfg)
+    assert switched.load(inherit=flags["inherit"]) and switched.alg.symmetry is not None
+    for t in (first, resumed, legacy, switched):
+        t.env.close()
