@@ -145,7 +145,15 @@ def test_two_robots_side_by_side_without_cross_talk():
         seen = []  # everything alpha's operator session can hear about any robot's state
         a.operator.session.declare_subscriber("puppet/@v1/*/state",
                                               lambda s: seen.append(str(s.key_expr)))
-        time.sleep(0.3)
+
+        def publish_states() -> bool:
+            """Both robots publish state until the new subscriber hears both: its declaration
+            takes a moment to reach beta's session, longer on a busy machine."""
+            a.onboard.put(state_message("walk", {}))
+            b.onboard.put(state_message("stand", {}))
+            return {"puppet/@v1/alpha/state", "puppet/@v1/beta/state"} <= set(seen)
+
+        assert wait_for(publish_states)
         for _ in range(5):
             a.operator.put(PolicyMsg(mode="walk"))
             b.operator.put(PolicyMsg(mode="stand"))
@@ -153,7 +161,6 @@ def test_two_robots_side_by_side_without_cross_talk():
             b.onboard.put(state_message("stand", {}))
         assert wait_for(lambda: a.onboard.stats.snapshot(time.time()).received >= 5)
         assert wait_for(lambda: b.onboard.stats.snapshot(time.time()).received >= 5)
-        assert wait_for(lambda: {"puppet/@v1/alpha/state", "puppet/@v1/beta/state"} <= set(seen))
         assert wait_for(lambda: a.operator.stats.snapshot(time.time()).received >= 5)
         time.sleep(0.2)
         assert {m.mode for m in a.onboard_in.drain()} == {"walk"}

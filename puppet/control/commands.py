@@ -13,7 +13,8 @@ ground. Head commands are offsets from the nominal configuration.
 
 from __future__ import annotations
 
-from dataclasses import astuple, dataclass, fields
+import functools
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -34,8 +35,13 @@ class _Vector:
     RANGES: dict[str, Range] = {}
 
     @classmethod
+    @functools.cache  # per class; the commands cross the 50 Hz loop several times a tick
     def names(cls) -> tuple[str, ...]:
         return tuple(f.name for f in fields(cls))  # type: ignore[arg-type]
+
+    def values(self) -> tuple[float, ...]:
+        """The field values in field order (dataclasses.astuple without its deep copy)."""
+        return tuple(getattr(self, n) for n in self.names())
 
     @classmethod
     def lower(cls) -> np.ndarray:
@@ -57,12 +63,12 @@ class _Vector:
         return cls(*(float(v) for v in values))
 
     def to_array(self) -> np.ndarray:
-        return np.array(astuple(self), dtype=float)
+        return np.array(self.values(), dtype=float)
 
     def clamped(self):
         """A copy inside the declared ranges; a non-finite value becomes the default."""
         out = []
-        for name, value in zip(self.names(), astuple(self)):
+        for name, value in zip(self.names(), self.values()):
             r = self.RANGES[name]
             out.append(r.clamp(value) if np.isfinite(value) else r.default)
         return type(self)(*out)

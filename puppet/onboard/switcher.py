@@ -45,12 +45,6 @@ _WALK = WalkCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
 
 
-def _array(cmd) -> np.ndarray:
-    """A command's values in field order (``to_array`` without dataclasses.astuple's deep copy,
-    which is most of its cost at 50 Hz)."""
-    return np.array([getattr(cmd, n) for n in cmd.names()], dtype=float)
-
-
 class UnavailableMode(LookupError):
     """A mode was requested that has no usable policy."""
 
@@ -98,9 +92,9 @@ class Switcher:
     def set_commands(self, stand: StandCommand | None = None, walk: WalkCommand | None = None) -> None:
         """Latest commands; each is clamped to its policy's trained ranges when used."""
         if stand is not None:
-            self.stand_command = _array(stand)
+            self.stand_command = stand.to_array()
         if walk is not None:
-            self.walk_command = _array(walk)
+            self.walk_command = walk.to_array()
 
     def request(self, mode: str, event: bool = False) -> None:
         """Ask for ``stand``, ``walk`` or ``episodic:<name>``. Raises UnavailableMode when the

@@ -36,7 +36,7 @@ TRIGGER_AXES = ("lefttrigger", "righttrigger")
 
 
 def _vector_dict(cmd: _Vector) -> dict[str, float]:
-    return {n: float(x) for n, x in zip(cmd.names(), cmd.to_array())}
+    return {n: float(x) for n, x in zip(cmd.names(), cmd.values())}
 
 
 def _vector(d: dict, name: str, cls: type[_Vector], flags: list[str]) -> Any:
