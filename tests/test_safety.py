@@ -85,8 +85,13 @@ def test_motion_stop_forces_stand_then_freezes_with_high_gains(policies):
     drive(loop, port, 24, mode="walk", walk=WalkCommand(vx=0.4), resume=False)
     assert loop.safety.state == SafetyState.STOPPING  # 0.48 s after the stop
     assert all(g == 1.0 for _, g in twin.written[n:])
+    setpoints, q = loop.setpoints.copy(), loop.state.q.copy()  # what the freeze starts from
     drive(loop, port, 1, mode="walk", walk=WalkCommand(vx=0.4))
     assert loop.safety.state == SafetyState.STOPPED
+    # The stiffness rises sixfold, the pull towards the setpoints does not jump.
+    gain = SafetyConfig().frozen_gain
+    np.testing.assert_allclose(gain * (loop.safety.frozen - q), setpoints - q, atol=1e-12)
+    assert not np.allclose(loop.safety.frozen, setpoints)
     assert loop.safety.events[-1] == (pytest.approx(t_stop + 0.5), "stopping->motion_stop")
     n = len(twin.written)
     drive(loop, port, 20, mode="walk", walk=WalkCommand(vx=0.4))

@@ -190,7 +190,7 @@ class OnboardLoop:
     # -- safety transitions -----------------------------------------------------------------
     def _motion_stop(self, now: float, reason: str) -> None:
         was = self.safety.state
-        self.safety.motion_stop(now, self.setpoints, reason)
+        self.safety.motion_stop(now, self.setpoints, reason, self.state.q)
         self._on_safety_change(was)
 
     def _resume(self, now: float) -> None:

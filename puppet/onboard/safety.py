@@ -13,6 +13,9 @@ link_loss      no operator message for ``link_timeout_s``:      policies (standi
 stopping       motion stop, first part: forced standing         stand policy, default command
                for ``stop_stand_s``
 motion_stop    motion stop: setpoints frozen                    frozen setpoints, high gains
+               (entered from a policy: moved towards the
+               measured pose so the drive torque is
+               continuous as the gains rise)
 fall           torso/head on the ground or tilt over the limit  frozen at the fall pose, low gains
 =============  ===============================================  =========================
 
@@ -107,8 +110,10 @@ class Safety:
         """A valid operator message arrived (any type): the link is alive."""
         self.last_message = now
 
-    def motion_stop(self, now: float, setpoints: np.ndarray, reason: str = "motion_stop") -> None:
-        """Request motion stop (operator, link loss or a failed stand policy)."""
+    def motion_stop(self, now: float, setpoints: np.ndarray, reason: str = "motion_stop",
+                    measured: np.ndarray | None = None) -> None:
+        """Request motion stop (operator, link loss or a failed stand policy). ``setpoints``: the
+        last ones written; ``measured``: the joint positions they act against."""
         self.faults.add(reason)
         if self.state in (SafetyState.STARTUP, SafetyState.STOPPED):
             self.homing = False  # stop moving; stay frozen where we are
@@ -118,7 +123,7 @@ class Safety:
         if self.has_stand:
             self._enter(SafetyState.STOPPING, now)
         else:
-            self._freeze(now, setpoints)
+            self._freeze(now, setpoints, measured)
 
     def resume(self, now: float, state: RobotState) -> bool:
         """The operator's explicit resume; returns True when policies take over now."""
@@ -164,9 +169,9 @@ class Safety:
             self.faults.add("link_loss")
             self._enter(SafetyState.LINK_LOSS, now)
         elif self.state == SafetyState.LINK_LOSS and standing:
-            self.motion_stop(now, setpoints, "link_loss")
+            self.motion_stop(now, setpoints, "link_loss", state.q)
         elif self.state == SafetyState.STOPPING and now - self.entered >= cfg.stop_stand_s - 1e-9:
-            self._freeze(now, setpoints)
+            self._freeze(now, setpoints, state.q)
 
     def frozen_output(self, dt: float) -> tuple[np.ndarray, float]:
         """The setpoints (J,) and gain scale for one low-level step in a frozen state."""
@@ -178,9 +183,17 @@ class Safety:
         return self.frozen, self.gain
 
     # -- internals --------------------------------------------------------------------------
-    def _freeze(self, now: float, setpoints: np.ndarray) -> None:
-        self.frozen = np.asarray(setpoints, dtype=float).copy()
-        self.gain = self.config.frozen_gain
+    def _freeze(self, now: float, setpoints: np.ndarray, measured: np.ndarray | None = None) -> None:
+        frozen = np.asarray(setpoints, dtype=float).copy()
+        gain = self.config.frozen_gain
+        if measured is not None and self.state in POLICY_STATES:
+            # A policy drives at gain 1 with setpoints offset from the pose to hold it against
+            # gravity (0.1 rad and more at the knees). Frozen as they are at 6x gains, the
+            # torque would jump sixfold and throw the robot over; scaled towards the measured
+            # pose, kP g (s' - q) = kP (s - q) at the moment of freezing.
+            frozen = measured + (frozen - measured) / gain
+        self.frozen = frozen
+        self.gain = gain
         self._enter(SafetyState.STOPPED, now)
 
     def _enter(self, new: SafetyState, now: float) -> None:
