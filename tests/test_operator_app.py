@@ -282,3 +282,19 @@ def test_record_then_replay_gives_the_same_commands(tmp_path):
     for t, rep, s in log:
         replay = outbox.step(engine.tick(timeline.poll(t), t, rep), now=t)
         assert replay == s, f"tick at {t:.2f} s differs"
+
+
+def test_policies_folder_is_passed_to_the_twin_it_starts(tmp_path):
+    import argparse
+
+    from puppet.operator.app import _twin_args, add_arguments
+    from puppet.operator.onboard_child import onboard_command
+
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    args = p.parse_args(["--policies", str(tmp_path)])
+    extra = _twin_args(args.policies)
+    assert onboard_command("r1", extra)[-2:] == ["--policies", str(tmp_path)]
+    assert _twin_args(p.parse_args([]).policies) == ()
+    with pytest.raises(SystemExit, match="is not a folder"):
+        _twin_args(tmp_path / "missing")

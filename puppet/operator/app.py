@@ -365,6 +365,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="keyboard map, used while no gamepad is attached")
     p.add_argument("--record", type=Path, metavar="FILE.yaml",
                    help="write the session as a show file that `puppet play` replays")
+    p.add_argument("--policies", type=Path, metavar="FOLDER",
+                   help="policy folder of the twin this app starts (default policies/)")
     p.add_argument("--size", default=f"{DEFAULT_SIZE[0]}x{DEFAULT_SIZE[1]}", help="window WxH")
     p.add_argument("--fullscreen", action="store_true")
     p.add_argument("--exit-after", type=float, metavar="S", help="quit after S seconds")
@@ -379,11 +381,20 @@ def _size(text: str) -> tuple[int, int]:
     return w, h
 
 
+def _twin_args(policies: Path | None) -> tuple[str, ...]:
+    if policies is None:
+        return ()
+    if not policies.is_dir():
+        raise SystemExit(f"--policies: {policies} is not a folder")
+    return ("--policies", str(policies))
+
+
 def run(args: argparse.Namespace) -> int:
     cfg = OperatorConfig(robot=args.robot, endpoint=args.connect, with_twin=args.with_twin,
                          gamepad_map=args.map, keyboard_map=args.keyboard_map, record=args.record,
                          size=_size(args.size), fullscreen=args.fullscreen,
-                         exit_after_s=args.exit_after, screenshot=args.screenshot)
+                         exit_after_s=args.exit_after, screenshot=args.screenshot,
+                         onboard_args=_twin_args(args.policies))
     try:
         app = OperatorApp(cfg)
     except PairingError as e:
