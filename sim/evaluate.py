@@ -4,6 +4,7 @@
     python -m sim.evaluate --trials 20 --only standing walking --out out/eval
     python -m sim.evaluate --trials 20 --push-trials 5      # fewer push-survival trials
     python -m sim.evaluate --no-figures                     # the tracking table only
+    python -m sim.evaluate --no-disturbances --no-figures   # control: the same trials without pushes
 
 Each trial is the onboard loop (puppet.onboard.loop.OnboardLoop: switcher,
 safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
@@ -196,12 +197,18 @@ def _reference(task: str):
     return expected
 
 
-def evaluate(tasks: list[str], trials: int, workers: int, policies: Path) -> dict:
+def _trial(task: str, seed: int, policies: Path, disturbances) -> Trial:
+    return run_trial(task, seed, policies, disturbances=disturbances)
+
+
+def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, disturbances=None) -> dict:
+    """``disturbances``: the twin's categories (default: SMALL, the criterion's; () for none)."""
     results: dict[str, dict] = {}
     for task in tasks:
         start = time.time()
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            runs = list(pool.map(run_trial, [task] * trials, range(trials), [policies] * trials))
+            runs = list(pool.map(_trial, [task] * trials, range(trials), [policies] * trials,
+                                 [disturbances] * trials))
         survived = np.mean([r.survived for r in runs])
         completed = np.mean([r.completed for r in runs])
         mae = float(np.nanmean([r.mae for r in runs]))
@@ -242,6 +249,8 @@ def main(argv=None) -> None:
     p.add_argument("--push-trials", type=int, default=20,
                    help="standing trials with every disturbance category (0: none)")
     p.add_argument("--push-seconds", type=float, default=30.0, help="length of each push-survival trial")
+    p.add_argument("--no-disturbances", action="store_true",
+                   help="run the trials without disturbances (a control; the criterion has the small ones)")
     a = p.parse_args(argv)
     from puppet.policy.library import PolicyLibrary
 
@@ -252,9 +261,10 @@ def main(argv=None) -> None:
     missing = [t for t in tasks if t not in available]
     if missing:
         raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}")
-    results = evaluate(tasks, a.trials, a.workers, a.policies)
+    results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None)
     a.out.mkdir(parents=True, exist_ok=True)
-    table = markdown(results)
+    table = markdown(results, "Disturbances: none (a control run; the criterion has the small ones)."
+                     if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).")
     if not a.no_figures:
         from sim import evaluate_figures
 

@@ -14,6 +14,22 @@ def test_an_untrained_standing_policy_falls_and_the_trial_says_so(tmp_path):
     assert np.isfinite(trial.mae) and trial.mae > 0.0
 
 
+def test_the_control_run_without_disturbances_says_so(tmp_path):
+    from sim.evaluate import main
+
+    make_policy(tmp_path / "p", "perpetual", seed=4)
+    main(["--policies", str(tmp_path / "p"), "--only", "standing", "--trials", "2", "--workers", "1",
+          "--no-figures", "--no-disturbances", "--out", str(tmp_path / "out")])
+    assert "Disturbances: none" in (tmp_path / "out" / "results.md").read_text()
+    main(["--policies", str(tmp_path / "p"), "--only", "standing", "--trials", "1", "--workers", "1",
+          "--no-figures", "--out", str(tmp_path / "out")])
+    assert "Disturbances: short/small and long/small" in (tmp_path / "out" / "results.md").read_text()
+    seen = []
+    run_trial("standing", 0, tmp_path / "p", seconds=0.1, disturbances=(),
+              observe=lambda loop, twin, t: seen.append(twin.disturbances))
+    assert seen and all(d is None for d in seen)
+
+
 def test_results_table_lists_each_policy_beside_the_paper():
     table = markdown({"standing": {"trials": 5, "completed": 0.4, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None}})
