@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from puppet.clock import Clock
-from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
+from puppet.control.commands import ShowCommand, WalkCommand
 from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import action_to_target
 from puppet.onboard.backend import RobotBackend, RobotState
@@ -206,12 +206,14 @@ class OnboardLoop:
         if now_state == was:
             return
         if now_state == SafetyState.LINK_LOSS:
-            # Hold: neutral commands, stand (the walk ends at its next double support).
-            self.switcher.set_commands(StandCommand.default(), WalkCommand.default())
+            # Hold: stand in the pose of the moment (the walk ends at its next double support).
+            self.switcher.set_commands(walk=WalkCommand.default())
             self._walk_until = None
             self._request("stand")
         elif now_state == SafetyState.STOPPING:
-            self.switcher.set_commands(StandCommand.default(), WalkCommand.default())
+            # Standing in the pose of the moment, so the robot is still when the setpoints
+            # freeze 0.5 s later (a step to the neutral pose was still moving then).
+            self.switcher.set_commands(walk=WalkCommand.default())
             self._walk_until = None
             self.switcher.force_stand()
 
