@@ -189,3 +189,34 @@ def test_a_resumed_run_keeps_the_symmetry_setting_it_was_trained_with(tmp_path):
     assert switched.load(inherit=flags["inherit"]) and switched.alg.symmetry is not None
     for t in (first, resumed, legacy, switched):
         t.env.close()
+
+
+def test_symmetrize_makes_the_actor_its_own_mirror_image_and_turns_mirroring_on(tmp_path):
+    from sim.export import actor_from_checkpoint
+    from sim.symmetrize import main as symmetrize_main
+    from sim.symmetrize import mirror_error
+    from sim.train import TrainConfig, Trainer
+
+    cfg = TrainConfig(task="standing", num_envs=8, steps_per_env=4, hidden=(32, 32), iterations=1,
+                      symmetry=False, checkpoint_dir=str(tmp_path))
+    trainer = Trainer(cfg)
+    # An asymmetric actor: a bias on one hip's output.
+    with torch.no_grad():
+        trainer.alg.actor.mlp[-1].bias[ROBOT.index("left_hip_roll")] += 0.3
+    trainer.train()
+    maps = MirrorMaps.for_env(trainer.env)
+    obs = torch.from_numpy(trainer.env.observations()[0])
+    before = torch.load(trainer.checkpoint_path, weights_only=False)
+    assert mirror_error(actor_from_checkpoint(before), maps, obs) > 0.1
+    out = tmp_path / "sym.pt"
+    symmetrize_main([str(trainer.checkpoint_path), "--out", str(out), "--num-envs", "16", "--rounds", "2",
+                     "--steps", "20", "--epochs", "60", "--threads", "1"])
+    after = torch.load(out, weights_only=False)
+    assert mirror_error(actor_from_checkpoint(after), maps, obs) < 0.05
+    assert after["config"]["symmetry"] and after["iteration"] == before["iteration"]
+    torch.testing.assert_close(after["critic_state_dict"], before["critic_state_dict"])
+    torch.testing.assert_close(after["actor_state_dict"]["distribution.std_param"],
+                               before["actor_state_dict"]["distribution.std_param"])
+    rounds = after["symmetrized"]["rounds"]
+    assert rounds[-1]["mirror_rms_after"] < rounds[0]["mirror_rms_before"]
+    trainer.env.close()
