@@ -6,7 +6,7 @@ hidden:
 - 256
 - 256
 learning_rate: 0.001
-init_std: 0.1
+init_std: 0.25
 iterations: 100000
 budget_minutes: 0.0
 save_every: 10
@@ -16,5 +16,6 @@ command_scale_step: 0.02
 seed: 0
 num_threads: 1
 checkpoint_dir: policies/checkpoints/excited
-init_actor: policies/checkpoints/excited/warmstart.pt
-critic_warmup_iterations: 10
+init_actor: ''
+critic_warmup_iterations: 0
+critic_min_learning_rate: 0.0001

@@ -14,7 +14,9 @@ curriculum_iterations: 1000
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 2
+num_threads: 1
 checkpoint_dir: policies/checkpoints/standing
 init_actor: ''
 critic_warmup_iterations: 0
+critic_min_learning_rate: 0.0001
+symmetry: true
