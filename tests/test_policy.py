@@ -247,3 +247,12 @@ def test_phase_rate_table_single_point_path_matches_the_batch():
     np.testing.assert_allclose(one, batch, rtol=1e-12)
     again = type(table).from_metadata(json.loads(json.dumps(table.to_metadata())))
     np.testing.assert_array_equal(again.evaluate(x), batch)
+
+
+def test_the_committed_preliminary_policies_load_for_this_robot():
+    """policies/preliminary/ (README main command) must match the robot description: a change
+    to the robot that invalidates them fails here, not in a user's show."""
+    folder = Path(__file__).resolve().parents[1] / "policies" / "preliminary"
+    library = PolicyLibrary.load(folder)
+    assert {"stand", "episodic:happy_dance", "episodic:excited"} <= set(library.modes)
+    assert not library.refused
