@@ -38,6 +38,7 @@ results.json and in sections of results.md.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import logging
 import time
@@ -197,18 +198,14 @@ def _reference(task: str):
     return expected
 
 
-def _trial(task: str, seed: int, policies: Path, disturbances) -> Trial:
-    return run_trial(task, seed, policies, disturbances=disturbances)
-
-
 def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, disturbances=None) -> dict:
     """``disturbances``: the twin's categories (default: SMALL, the criterion's; () for none)."""
     results: dict[str, dict] = {}
     for task in tasks:
         start = time.time()
         with ProcessPoolExecutor(max_workers=workers) as pool:
-            runs = list(pool.map(_trial, [task] * trials, range(trials), [policies] * trials,
-                                 [disturbances] * trials))
+            trial = functools.partial(run_trial, policies=policies, disturbances=disturbances)
+            runs = list(pool.map(trial, [task] * trials, range(trials)))
         survived = np.mean([r.survived for r in runs])
         completed = np.mean([r.completed for r in runs])
         mae = float(np.nanmean([r.mae for r in runs]))

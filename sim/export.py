@@ -136,16 +136,26 @@ def build_actor(cfg):
     return actor_class(obs, {"actor": ["policy"]}, "actor", ROBOT.num_joints, **actor_cfg)
 
 
-def actor_from_checkpoint(state: dict):
-    """Rebuild the rsl_rl actor of a sim.train checkpoint and load its weights; returns the
-    deterministic ONNX-ready module (the Gaussian head's mean)."""
+def checkpoint_config(state: dict):
+    """The TrainConfig a sim.train checkpoint was trained with."""
     from sim.train import TrainConfig
 
     saved = dict(state["config"])
     saved["hidden"] = tuple(saved.get("hidden", TrainConfig.hidden))
-    actor = build_actor(TrainConfig(**saved))
+    return TrainConfig(**saved)
+
+
+def checkpoint_actor(state: dict):
+    """The rsl_rl actor of a sim.train checkpoint, with its weights (Gaussian head included)."""
+    actor = build_actor(checkpoint_config(state))
     actor.load_state_dict(state["actor_state_dict"])
-    return actor.as_onnx()
+    return actor
+
+
+def actor_from_checkpoint(state: dict):
+    """Rebuild the rsl_rl actor of a sim.train checkpoint and load its weights; returns the
+    deterministic ONNX-ready module (the Gaussian head's mean)."""
+    return checkpoint_actor(state).as_onnx()
 
 
 def export_checkpoint(checkpoint: Path | str, task: str, out: Path | str, *,

@@ -49,16 +49,14 @@ def symmetrize(checkpoint: Path, out: Path, *, num_envs: int = 256, rounds: int 
 
     from sim.envs.env import EnvConfig, PuppetEnv
     from sim.envs.tasks import make_task
-    from sim.export import actor_from_checkpoint, build_actor
+    from sim.export import actor_from_checkpoint, checkpoint_actor, checkpoint_config
     from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps
-    from sim.train import TrainConfig
     from sim.warmstart import fit
 
     torch.manual_seed(seed)
     torch.set_num_threads(max(1, num_threads))
     state = torch.load(checkpoint, weights_only=False)
-    saved = dict(state["config"])
-    cfg = TrainConfig(**{**saved, "hidden": tuple(saved.get("hidden", TrainConfig.hidden))})
+    cfg = checkpoint_config(state)
     env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads))
     if env.layout.kind not in SYMMETRIC_KINDS:
         env.close()
@@ -72,8 +70,7 @@ def symmetrize(checkpoint: Path, out: Path, *, num_envs: int = 256, rounds: int 
         with torch.no_grad():
             return 0.5 * (teacher(obs) + maps.action(teacher(maps.actor(obs))))
 
-    actor = build_actor(cfg)
-    actor.load_state_dict(state["actor_state_dict"])
+    actor = checkpoint_actor(state)
     student = actor.mlp
     env.command_scale = state.get("command_scale", 1.0)
     if env.disturbances:
@@ -110,7 +107,7 @@ def symmetrize(checkpoint: Path, out: Path, *, num_envs: int = 256, rounds: int 
     finally:
         env.close()
     state["actor_state_dict"] = actor.state_dict()
-    state["config"] = {**saved, "symmetry": True}
+    state["config"] = {**state["config"], "symmetry": True}
     state["symmetrized"] = report
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(".tmp")

@@ -89,7 +89,7 @@ class PuppetEnv:
         self.disturbances = DisturbanceProcess(n, ALL, self.rng, scale=0.0) if self.cfg.disturbances else None
         if self.disturbances:
             self._disturbed = np.array([self.model.body(b).id for b in self.disturbances.bodies])
-            self._critic_wrench_slots = np.array([self.disturbances.bodies.index(b) for b in WRENCH_BODIES])
+            assert tuple(self.disturbances.bodies) == WRENCH_BODIES  # the critic's wrench order
         self._floor = self.model.geom("floor").id
         self._soles = np.array([self.model.geom(f"{side}_sole_{part}").id
                                 for side in ("left", "right") for part in ("in", "out")])
@@ -285,7 +285,7 @@ class PuppetEnv:
         n = self.num_envs
         if not self.disturbances:
             return np.zeros((n, 6 * len(WRENCH_BODIES)), dtype=np.float32)
-        w = self.disturbances.wrenches()[:, self._critic_wrench_slots]
+        w = self.disturbances.wrenches()
         q = torso_quat[:, None, :]
         force = rotate_inverse(q, w[..., :3]) * WRENCH_FORCE_SCALE
         torque = rotate_inverse(q, w[..., 3:])
