@@ -126,12 +126,16 @@ def test_resume_from_motion_stop_is_continuous(policies):
     drive(loop, port, 1, motion_stop=True)
     drive(loop, port, 30)
     assert loop.safety.state == SafetyState.STOPPED
-    frozen = loop.safety.frozen.copy()
+    # Frozen setpoints a little off the pose, as they are when they hold it against gravity.
+    gain, q = SafetyConfig().frozen_gain, loop.state.q.copy()
+    loop.safety.frozen = q + 0.005
     n = len(twin.written)
     drive(loop, port, 1, resume=True)
-    first_policy_setpoint = twin.written[n][0]
-    # The low-level path restarts from the frozen setpoints: the first step moves little.
-    assert np.max(np.abs(first_policy_setpoint - frozen)) < 0.02
+    first_setpoint, first_gain = twin.written[n]
+    # The gains fall back to 1 and the setpoints move out by the same factor: the pull
+    # kP g (s - q) carries on, and the policy's first low-level step moves it little.
+    assert first_gain == 1.0
+    np.testing.assert_allclose(first_setpoint - q, gain * 0.005, atol=0.003)
 
 
 def test_homing_only_in_motion_stop_and_slowly(policies):

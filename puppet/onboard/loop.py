@@ -196,9 +196,10 @@ class OnboardLoop:
     def _resume(self, now: float) -> None:
         was = self.safety.state
         if self.safety.resume(now, self.state):
-            # Policies take over from the frozen setpoints, continuously.
-            self.lowlevel.reset(self.safety.frozen[None])
-            self.switcher.reset(self.state, self.safety.frozen)
+            # Policies take over with the drive torque of the frozen setpoints, continuously.
+            held = self.safety.handover_target(self.state.q)
+            self.lowlevel.reset(held[None])
+            self.switcher.reset(self.state, held)
         self._on_safety_change(was)
 
     def _on_safety_change(self, was: SafetyState) -> None:

@@ -182,6 +182,13 @@ class Safety:
                 self.homing = False
         return self.frozen, self.gain
 
+    def handover_target(self, measured: np.ndarray) -> np.ndarray:
+        """The gain-1 setpoints that pull like the frozen ones do now, for a policy taking over
+        at ``measured``: kP (s - q) = kP g (frozen - q). The inverse of ``_freeze``'s scaling,
+        so the torque neither drops nor jumps when the gains fall back (at 6x gains, the frozen
+        setpoints lie within a sixth of the policy's offsets from the pose)."""
+        return measured + self.gain * (self.frozen - measured)
+
     # -- internals --------------------------------------------------------------------------
     def _freeze(self, now: float, setpoints: np.ndarray, measured: np.ndarray | None = None) -> None:
         frozen = np.asarray(setpoints, dtype=float).copy()
