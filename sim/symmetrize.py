@@ -1,13 +1,12 @@
 """Make a trained standing or walking actor left-right symmetric, in its checkpoint.
 
     python -m sim.symmetrize policies/checkpoints/standing/checkpoint.pt
-    python -m sim.train standing --checkpoint-dir policies/checkpoints/standing   # now with mirroring
+    python -m sim.train standing --checkpoint-dir policies/checkpoints/standing   # mirror loss on
 
-PPO with mirror augmentation (sim/symmetry.py) needs a policy that is close to
-its own mirror image: the mirrored samples are scored with the recorded action
-probabilities. A run trained without it drifts apart (standing, iteration 1250:
-pi(M s) and M pi(s) differ by 0.14 rad RMS at an action std of 0.04), so the
-augmentation cannot simply be switched on. The symmetrised policy
+A run trained without symmetry drifts away from its mirror image (standing,
+iteration 1250: pi(M s) and M pi(s) differ by 0.14 rad RMS at an action std of
+0.04). The mirror loss of sim.train pulls it back, slowly, at the pace the
+adaptive learning rate allows; this does it at once. The symmetrised policy
 
     pi_sym(s) = (pi(s) + M pi(M s)) / 2
 
@@ -16,7 +15,7 @@ rounds in the training environment (the teacher drives first, then the
 student; every visited state and its mirror image are labelled by pi_sym) and a
 least-squares refit from the current weights. The checkpoint keeps its critic,
 optimiser, iteration count and action std; its config switches ``symmetry`` on,
-so the resumed run trains with mirror augmentation.
+so the resumed run trains with the mirror loss.
 """
 
 from __future__ import annotations

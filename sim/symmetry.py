@@ -1,10 +1,12 @@
-"""Left-right mirror symmetry of the robot, for data augmentation in training.
+"""Left-right mirror symmetry of the robot, for the mirror loss in training.
 
 The character is symmetric about the sagittal plane of its torso (y -> -y), and so are
-standing and walking: the mirror image of a transition is another valid transition
-(for walking half a gait cycle later, with the other foot leading). rsl_rl's Symmetry
-extension adds each sample's mirror image to the PPO mini-batch, so every step the
-robot takes teaches both sides. Episodic motions are choreographed and not symmetric.
+standing and walking: the mirror image of a state is another valid state (for walking
+half a gait cycle later, with the other foot leading), and the right action there is the
+mirrored action. rsl_rl's Symmetry extension mirrors each mini-batch with ``augment``
+and adds the mirror loss, the mean squared difference between pi(M s) and M pi(s), so
+what the robot learns on one side holds for the other. Episodic motions are
+choreographed and not symmetric.
 
 Every mirror here is a signed permutation, ``x[..., perm] * sign``:
 
@@ -147,7 +149,8 @@ class MirrorMaps:
 
 
 def augment(env, obs=None, actions=None):
-    """rsl_rl Symmetry data-augmentation function: the batch followed by its mirror image.
+    """The batch followed by its mirror image: rsl_rl Symmetry's data_augmentation_func,
+    which its mirror loss calls.
 
     ``env`` is sim.train.RslEnv, whose ``mirror`` holds the MirrorMaps."""
     maps: MirrorMaps = env.mirror

@@ -70,11 +70,12 @@ class TrainConfig:
     # action std is small that rate sits at rsl_rl's floor (1e-5) and the value function barely
     # learns. The critic steps at no less than this rate (0: the shared rate, as rsl_rl does).
     critic_min_learning_rate: float = 1e-4
-    # Left-right mirror augmentation (sim/symmetry.py) for standing and walking; episodic
-    # motions are not symmetric and train without it. A resumed run keeps its own setting:
-    # the mirror images of an asymmetric policy's samples lie far outside its action
-    # distribution (PPO ratios of 1e-30 and less), so switching it on mid-run does harm.
+    # Left-right symmetry (sim/symmetry.py) for standing and walking, as rsl_rl's mirror loss:
+    # mirror_loss_coeff x the mean squared difference between the actor's mean action on each
+    # sample's mirror image and the mirrored mean action. Episodic motions are not symmetric and
+    # train without it; a resumed run keeps its own setting.
     symmetry: bool = True
+    mirror_loss_coeff: float = 10.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -238,11 +239,18 @@ class Trainer:
         return True
 
     def _set_symmetry(self) -> None:
-        """rsl_rl's Symmetry extension (mirror augmentation) on or off, per cfg and task."""
+        """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
+
+        Not its data augmentation: a mirrored sample keeps the log-probability of the action
+        actually taken, so unless the policy is exactly symmetric it is off-policy. At an action
+        std of 0.04 a mirror error of a quarter of that put most mirrored PPO ratios outside the
+        clip range: the surrogate loss rose from -0.002 to +0.07 and the KL held the adaptive
+        rate at its floor. The loss makes the policy symmetric without such samples."""
         from rsl_rl.extensions import Symmetry
 
         on = self.cfg.symmetry and hasattr(self.vec, "mirror")
-        self.alg.symmetry = Symmetry(self.vec, augment, use_data_augmentation=True) if on else None
+        self.alg.symmetry = Symmetry(self.vec, augment, use_mirror_loss=True,
+                                     mirror_loss_coeff=self.cfg.mirror_loss_coeff) if on else None
 
     def _adapt_saved_critic(self, state: dict) -> None:
         """Fit a checkpoint's critic and optimiser state to this run, in place.
@@ -410,8 +418,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--critic-min-learning-rate", type=float, default=d.critic_min_learning_rate,
                    help="the critic's learning-rate floor under the adaptive schedule (0: shared rate)")
     p.add_argument("--symmetry", action=argparse.BooleanOptionalAction, default=None,
-                   help="left-right mirror augmentation for standing and walking (fresh runs: on; "
+                   help="left-right mirror loss for standing and walking (fresh runs: on; "
                         "resumed runs: the run's own)")
+    p.add_argument("--mirror-loss-coeff", type=float, default=d.mirror_loss_coeff,
+                   help="weight of the mirror loss")
     p.add_argument("--critic-warmup", type=int, default=d.critic_warmup_iterations,
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",

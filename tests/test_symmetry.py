@@ -146,22 +146,34 @@ def test_augment_appends_the_mirror_images_of_a_training_batch():
     env.close()
 
 
-def test_training_mirrors_standing_batches_but_not_episodic_ones(tmp_path):
+def test_training_pulls_standing_towards_its_mirror_image_but_not_episodic_motions(tmp_path):
     import json
 
+    from sim.export import actor_from_checkpoint
+    from sim.symmetrize import mirror_error
     from sim.train import TrainConfig, Trainer
 
-    small = dict(num_envs=8, steps_per_env=4, hidden=(16,), iterations=1)
-    standing = Trainer(TrainConfig(task="standing", checkpoint_dir=str(tmp_path / "s"), **small))
-    assert standing.alg.symmetry is not None and standing.alg.symmetry.use_data_augmentation
-    standing.train()
-    record = json.loads((tmp_path / "s" / "log.jsonl").read_text())
-    assert "symmetry" in record["losses"] and np.isfinite(record["losses"]["symmetry"])
-    plain = Trainer(TrainConfig(task="standing", symmetry=False, checkpoint_dir=str(tmp_path / "p"), **small))
+    small = dict(num_envs=8, steps_per_env=4, hidden=(32, 32), iterations=10, num_threads=1)
+    errors = {}
+    for symmetry in (True, False):
+        trainer = Trainer(TrainConfig(task="standing", symmetry=symmetry,
+                                      checkpoint_dir=str(tmp_path / str(symmetry)), **small))
+        sym = trainer.alg.symmetry
+        assert (sym is not None and sym.use_mirror_loss and not sym.use_data_augmentation) == symmetry
+        with torch.no_grad():  # the same planted asymmetry in both runs: a bias on one hip
+            trainer.alg.actor.mlp[-1].bias[ROBOT.index("left_hip_roll")] += 0.3
+        trainer.train()
+        obs = torch.from_numpy(trainer.env.observations()[0])
+        state = torch.load(trainer.checkpoint_path, weights_only=False)
+        errors[symmetry] = mirror_error(actor_from_checkpoint(state), MirrorMaps.for_env(trainer.env), obs)
+        trainer.env.close()
+    record = json.loads((tmp_path / "True" / "log.jsonl").read_text().splitlines()[-1])
+    assert np.isfinite(record["losses"]["symmetry"])
+    # Ten small iterations: the mirror loss halves the asymmetry, PPO alone keeps it.
+    assert errors[True] < 0.7 * errors[False]
     jump = Trainer(TrainConfig(task="jump", checkpoint_dir=str(tmp_path / "j"), **small))
-    assert plain.alg.symmetry is None and jump.alg.symmetry is None
-    for t in (standing, plain, jump):
-        t.env.close()
+    assert jump.alg.symmetry is None
+    jump.env.close()
 
 
 def test_a_resumed_run_keeps_the_symmetry_setting_it_was_trained_with(tmp_path):
