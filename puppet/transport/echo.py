@@ -82,14 +82,17 @@ def main(argv: list[str] | None = None) -> int:
     session = open_session(SessionConfig.onboard(args.listen))
     state = EchoState()
     link = Link(session, keys, "onboard", secret, state)
-    stop = threading.Event()
-    signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    # The handlers only set a flag, read once per tick. Event.set() there deadlocked, 1 run in
+    # about 100: a signal arriving inside Event.wait() runs the handler in the main thread while
+    # it holds the Event's lock, which set() then waits for forever.
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(True))
     print(json.dumps({"ready": True}), flush=True)
 
     period, t_end = 1.0 / args.rate, time.monotonic() + args.duration
     next_tick, tick, beat_every = time.monotonic(), 0, max(1, round(args.rate / 10))
-    while not stop.is_set() and time.monotonic() < t_end:
+    while not stop and time.monotonic() < t_end:
         with state.lock:
             mode = state.mode
         link.put(state_message(mode, link.stats.snapshot(time.time()).to_dict()))
@@ -97,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
             link.heartbeat()  # about 10 Hz
         tick += 1
         next_tick += period
-        stop.wait(max(0.0, next_tick - time.monotonic()))
+        time.sleep(max(0.0, next_tick - time.monotonic()))
     print(json.dumps(summary(state, link)), flush=True)
     link.close(session=True)
     return 0
