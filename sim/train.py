@@ -84,6 +84,8 @@ class TrainConfig:
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False}
+# How the run began: a resumed run always reports (and, within the warm-up, uses) its own.
+STARTED_WITH = ("init_std", "init_actor", "critic_warmup_iterations")
 
 
 def rsl_config(cfg: TrainConfig) -> dict:
@@ -226,6 +228,9 @@ class Trainer:
             value = saved.get(key, INHERITED[key])
             if value is not None:
                 setattr(self.cfg, key, value)
+        for key in STARTED_WITH:
+            if key in saved:
+                setattr(self.cfg, key, saved[key])
         self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)

@@ -171,7 +171,7 @@ def test_a_checkpoint_with_a_narrower_critic_input_resumes_with_the_same_values(
         t.env.close()
 
 
-def test_resumed_run_keeps_its_disturbance_curriculum(tmp_path):
+def test_resumed_run_keeps_its_disturbance_curriculum_and_how_it_began(tmp_path):
     from sim.train import Trainer, parse_args
 
     base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
@@ -187,9 +187,14 @@ def test_resumed_run_keeps_its_disturbance_curriculum(tmp_path):
     cfg, flags = parse_args(base + ["--curriculum-iterations", "600"])  # given again: it wins
     changed = Trainer(cfg)
     assert changed.load(inherit=flags["inherit"]) and changed.cfg.curriculum_iterations == 600
+    # How the run began is the run's own, whatever the resuming command says.
+    cfg, flags = parse_args(base + ["--init-std", "0.7", "--critic-warmup", "5"])
+    again = Trainer(cfg)
+    assert again.load(inherit=flags["inherit"])
+    assert (again.cfg.init_std, again.cfg.critic_warmup_iterations) == (first.cfg.init_std, 0)
     with pytest.raises(SystemExit):
         parse_args(base + ["--curriculum-iterations", "0"])
-    for t in (first, resumed, changed):
+    for t in (first, resumed, changed, again):
         t.env.close()
 
 
