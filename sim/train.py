@@ -75,7 +75,7 @@ class TrainConfig:
     # sample's mirror image and the mirrored mean action. Episodic motions are not symmetric and
     # train without it; a resumed run keeps its own setting.
     symmetry: bool = True
-    mirror_loss_coeff: float = 10.0
+    mirror_loss_coeff: float = 100.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
