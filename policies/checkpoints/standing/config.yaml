@@ -6,7 +6,7 @@ hidden:
 - 256
 - 256
 learning_rate: 0.001
-init_std: 0.25
+init_std: 0.1
 iterations: 100000
 budget_minutes: 0.0
 save_every: 10
@@ -16,7 +16,8 @@ command_scale_step: 0.02
 seed: 0
 num_threads: 1
 checkpoint_dir: policies/checkpoints/standing
-init_actor: ''
-critic_warmup_iterations: 0
+init_actor: policies/checkpoints/standing/warmstart.pt
+critic_warmup_iterations: 20
 critic_min_learning_rate: 0.0001
 symmetry: true
+mirror_loss_coeff: 100.0

@@ -20,3 +20,4 @@ init_actor: policies/checkpoints/walking/warmstart.pt
 critic_warmup_iterations: 10
 critic_min_learning_rate: 0.0001
 symmetry: true
+mirror_loss_coeff: 100.0
