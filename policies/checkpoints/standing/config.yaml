@@ -17,7 +17,7 @@ seed: 0
 num_threads: 1
 checkpoint_dir: policies/checkpoints/standing
 init_actor: policies/checkpoints/standing/warmstart.pt
-critic_warmup_iterations: 20
+critic_warmup_iterations: 10
 critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
