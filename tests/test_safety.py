@@ -145,8 +145,9 @@ def test_homing_only_in_motion_stop_and_slowly(policies):
     assert not loop.safety.homing  # refused while active
     drive(loop, port, 1, home=False, motion_stop=True)
     drive(loop, port, 30)
-    # Put the frozen pose away from home to see the motion.
-    loop.safety.frozen = ROBOT.nominal + 0.3
+    # Put the frozen pose away from home, by different amounts per joint, to see the motion.
+    start = ROBOT.nominal + np.linspace(-0.3, 0.3, ROBOT.num_joints)
+    loop.safety.frozen = start.copy()
     n = len(twin.written)
     drive(loop, port, 1, home=True)
     assert loop.safety.homing
@@ -155,6 +156,12 @@ def test_homing_only_in_motion_stop_and_slowly(policies):
     steps = np.abs(np.diff(sps, axis=0))
     assert steps.max() <= cfg.homing_speed / 600 + 1e-12
     np.testing.assert_allclose(sps[-1], ROBOT.nominal, atol=1e-9)
+    # A straight line in joint space: every pose on the way lies between the two, and the
+    # joints arrive together.
+    travelled = (sps - start) / (ROBOT.nominal - start)
+    np.testing.assert_allclose(travelled, travelled[:, :1] * np.ones(ROBOT.num_joints), atol=1e-9)
+    arrived = np.argmax(np.isclose(sps, ROBOT.nominal, atol=1e-12, rtol=0), axis=0)
+    assert arrived.min() == arrived.max() > 0
     assert not loop.safety.homing
     assert all(g == cfg.frozen_gain for _, g in twin.written[n:])
 

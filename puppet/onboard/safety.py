@@ -176,10 +176,15 @@ class Safety:
     def frozen_output(self, dt: float) -> tuple[np.ndarray, float]:
         """The setpoints (J,) and gain scale for one low-level step in a frozen state."""
         if self.homing:
-            step = self.config.homing_speed * dt
-            self.frozen = self.frozen + np.clip(ROBOT.nominal - self.frozen, -step, step)
-            if np.allclose(self.frozen, ROBOT.nominal, atol=1e-12):
-                self.homing = False
+            # A straight line in joint space, the farthest joint at homing_speed: joint by joint
+            # at one speed, the joints with little to travel arrived first and the poses on
+            # the way were not between the two, which tipped a posed robot over on its feet.
+            remaining = ROBOT.nominal - self.frozen
+            far, step = float(np.abs(remaining).max()), self.config.homing_speed * dt
+            if far <= step:
+                self.frozen, self.homing = ROBOT.nominal.copy(), False
+            else:
+                self.frozen = self.frozen + remaining * (step / far)
         return self.frozen, self.gain
 
     def handover_target(self, measured: np.ndarray) -> np.ndarray:
