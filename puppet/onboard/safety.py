@@ -63,7 +63,7 @@ class SafetyConfig:
     frozen_gain: float = 6.0  # gain scale (kP, kD) of frozen setpoints: 6x holds the twin upright
     fall_gain: float = 0.3  # gain scale after a fall: compliant, not fighting the ground
     tilt_limit: float = 0.8  # rad, torso z axis from vertical that counts as a fall
-    homing_speed: float = 0.25  # rad/s per joint towards the default pose
+    homing_speed: float = 0.25  # rad/s of the farthest joint towards the default pose
 
     def __post_init__(self) -> None:
         for name in ("link_timeout_s", "stop_stand_s", "frozen_gain", "fall_gain", "tilt_limit",
