@@ -82,9 +82,9 @@ def main(argv: list[str] | None = None) -> int:
     session = open_session(SessionConfig.onboard(args.listen))
     state = EchoState()
     link = Link(session, keys, "onboard", secret, state)
-    # The handlers only set a flag, read once per tick. Event.set() there deadlocked, 1 run in
-    # about 100: a signal arriving inside Event.wait() runs the handler in the main thread while
-    # it holds the Event's lock, which set() then waits for forever.
+    # The handlers only set a flag, read once per tick. Event.set() there deadlocked now and
+    # then: a signal arriving inside Event.wait() runs the handler in the main thread while it
+    # holds the Event's lock, which set() then waits for forever.
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(True))
     signal.signal(signal.SIGINT, lambda *_: stop.append(True))
