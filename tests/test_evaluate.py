@@ -24,6 +24,9 @@ def test_the_control_run_without_disturbances_says_so(tmp_path):
     main(["--policies", str(tmp_path / "p"), "--only", "standing", "--trials", "1", "--workers", "1",
           "--no-figures", "--out", str(tmp_path / "out")])
     assert "Disturbances: short/small and long/small" in (tmp_path / "out" / "results.md").read_text()
+    per_seed = json.loads((tmp_path / "out" / "results.json").read_text())["standing"]["per_seed"]
+    assert [r["seed"] for r in per_seed] == [0] and not per_seed[0]["completed"]
+    assert 0.0 < per_seed[0]["seconds"] < 60.0  # the untrained policy falls
     seen = []
     run_trial("standing", 0, tmp_path / "p", seconds=0.1, disturbances=(),
               observe=lambda loop, twin, t: seen.append(twin.disturbances))
