@@ -76,6 +76,9 @@ class TrainConfig:
     # train without it; a resumed run keeps its own setting.
     symmetry: bool = True
     mirror_loss_coeff: float = 100.0
+    # Survival reward on top of the paper's (sim.envs.env.EnvConfig.extra_survival says why);
+    # 0 is the paper's formulation. A resumed run keeps its own unless the flag is given again.
+    extra_survival: float = 30.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -83,7 +86,7 @@ class TrainConfig:
 
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
-INHERITED = {"curriculum_iterations": None, "symmetry": False}
+INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0}
 # How the run began: a resumed run always reports (and, within the warm-up, uses) its own.
 STARTED_WITH = ("init_std", "init_actor", "critic_warmup_iterations")
 
@@ -168,7 +171,8 @@ class Trainer:
         torch.set_flush_denormal(True)  # subnormal floats make CPU arithmetic many times slower
         self.cfg = cfg
         self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
-                                                            num_threads=cfg.num_threads))
+                                                            num_threads=cfg.num_threads,
+                                                            extra_survival=cfg.extra_survival))
         self.vec = RslEnv(self.env)
         if self.env.layout.kind in SYMMETRIC_KINDS:
             self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
@@ -231,6 +235,7 @@ class Trainer:
         for key in STARTED_WITH:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
+        self.env.cfg.extra_survival = self.cfg.extra_survival
         self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)
@@ -431,6 +436,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
                    help="resume the actor only: fresh critic and optimiser (after a reward change)")
+    p.add_argument("--extra-survival", type=float, default=None,
+                   help=f"survival reward added to the paper's 20 (fresh runs: {d.extra_survival}; "
+                        f"0: the paper's; resumed runs: the run's own)")
     p.add_argument("--curriculum-iterations", type=int, default=None,
                    help=f"iterations over which the disturbances ramp in (fresh runs: "
                         f"{d.curriculum_iterations}, the paper's; resumed runs: the run's own)")

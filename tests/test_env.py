@@ -187,6 +187,15 @@ def test_resumed_run_keeps_its_disturbance_curriculum_and_how_it_began(tmp_path)
     cfg, flags = parse_args(base + ["--curriculum-iterations", "600"])  # given again: it wins
     changed = Trainer(cfg)
     assert changed.load(inherit=flags["inherit"]) and changed.cfg.curriculum_iterations == 600
+    # The survival bonus likewise: the run's own until given again, and the environment's too.
+    assert resumed.cfg.extra_survival == resumed.env.cfg.extra_survival == 30.0
+    cfg, flags = parse_args(base + ["--extra-survival", "0", "--iterations", "3"])
+    paper = Trainer(cfg)
+    assert paper.load(inherit=flags["inherit"]) and paper.env.cfg.extra_survival == 0.0
+    paper.train()  # saved with the run's new setting
+    cfg, flags = parse_args(base)
+    after = Trainer(cfg)
+    assert after.load(inherit=flags["inherit"]) and after.env.cfg.extra_survival == 0.0
     # How the run began is the run's own, whatever the resuming command says.
     cfg, flags = parse_args(base + ["--init-std", "0.7", "--critic-warmup", "5"])
     again = Trainer(cfg)
@@ -194,7 +203,7 @@ def test_resumed_run_keeps_its_disturbance_curriculum_and_how_it_began(tmp_path)
     assert (again.cfg.init_std, again.cfg.critic_warmup_iterations) == (first.cfg.init_std, 0)
     with pytest.raises(SystemExit):
         parse_args(base + ["--curriculum-iterations", "0"])
-    for t in (first, resumed, changed, again):
+    for t in (first, resumed, changed, again, paper, after):
         t.env.close()
 
 
