@@ -45,3 +45,23 @@ def test_step_reports_exactly_the_steps_that_change_the_wrenches():
         switches += changed
         before = after
     assert switches > 10
+
+
+def test_every_category_strikes_within_a_training_episode():
+    """From a reset, each slot starts part-way through an off duration: the large torso push
+    (off 12-15 s) comes within a 12 s episode in most episodes, not never."""
+    n, dt = 400, 1 / 50
+    p = DisturbanceProcess(n, ALL, np.random.default_rng(3))
+    struck = np.zeros((n, len(p.slots)), dtype=bool)
+    first_on = np.full((n, len(p.slots)), np.inf)
+    for k in range(600):  # 12 s
+        p.step(dt)
+        first_on[p.active & ~struck] = (k + 1) * dt
+        struck |= p.active
+    large = [i for i, (c, _) in enumerate(p.slots) if c is SHORT_LARGE][0]
+    # P(u * off < 12 s), u ~ U(0, 1), off ~ U(12, 15) s: 12 ln(15 / 12) / 3 = 0.89.
+    assert 0.85 < struck[:, large].mean() < 0.94
+    assert struck.mean(axis=0).min() > 0.7  # and the small slots too
+    assert first_on.min() < 0.5  # pushes no longer wait for the shortest off duration (1 s)
+    p.reset()
+    assert not p.active.any() and np.all(p.timer >= 0) and np.all(p.timer <= 15.0)

@@ -267,3 +267,23 @@ def test_command_curriculum_follows_the_termination_rate(tmp_path):
         assert trainer.command_scale == pytest.approx(start)
     finally:
         trainer.env.close()
+
+
+def test_deviation_termination_measures_tilt_and_ignores_heading():
+    from puppet.control.rotations import quat_from_yaw, quat_mul
+    from sim.envs.env import tilt_between
+
+    level = np.tile([1.0, 0.0, 0.0, 0.0], (3, 1))
+    pitched = np.array([np.cos(0.25), 0.0, np.sin(0.25), 0.0])  # 0.5 rad about y
+    turned = quat_from_yaw(np.array([0.7, -2.0, 0.7]))
+    a = np.stack([turned[0], quat_mul(turned[1], pitched), pitched])
+    np.testing.assert_allclose(tilt_between(a, level), [0.0, 0.5, 0.5], atol=1e-9)
+    np.testing.assert_allclose(tilt_between(a, turned), [0.0, 0.5, 0.5], atol=1e-9)
+    # The limit is the one the environment ends episodes with.
+    strict = PuppetEnv(StandTask(), EnvConfig(num_envs=4, seed=1, max_tilt_error=0.0))
+    lenient = PuppetEnv(StandTask(), EnvConfig(num_envs=4, seed=1, max_tilt_error=3.2))
+    hold = np.zeros((4, ROBOT.num_joints))
+    assert strict.step(hold)[4]["deviated"] == 1.0  # every torso tilts a little from its reference
+    assert lenient.step(hold)[4]["deviated"] == 0.0
+    strict.close()
+    lenient.close()

@@ -69,12 +69,17 @@ class DisturbanceProcess:
         self.reset()
 
     def reset(self, env_ids: np.ndarray | slice | None = None) -> None:
-        """All slots off, each waiting a fresh random off duration."""
+        """All slots off, each at a random point of a random off duration.
+
+        A whole fresh off duration would hold every push back for at least its minimum: the
+        large torso push (off 12-15 s) would then never come within a 12 s training episode.
+        """
         ids = slice(None) if env_ids is None else env_ids
         n = np.arange(self.num_envs)[ids].size
         self.active[ids] = False
         self.wrench[ids] = 0.0
-        self.timer[ids] = self.rng.uniform(*self._off, size=(n, len(self.slots)))
+        off = self.rng.uniform(*self._off, size=(n, len(self.slots)))
+        self.timer[ids] = off * self.rng.random((n, len(self.slots)))
 
     def step(self, dt: float) -> bool:
         """Advance the on/off timers by ``dt``; True when a slot switched (the wrenches changed)."""

@@ -25,7 +25,7 @@ from puppet.control.disturbance import ALL, DisturbanceProcess
 from puppet.control.lowlevel import LowLevelController, action_to_target, target_to_action
 from puppet.control.noise import StateNoise
 from puppet.control.observation import ObservationLayout, build_observation
-from puppet.control.rotations import box_minus, rotate, rotate_inverse, yaw_of
+from puppet.control.rotations import rotate, rotate_inverse, yaw_of
 from puppet.model import load_model
 from puppet.robot import POLICY_DT, POLICY_RATE_HZ, ROBOT, SUBSTEPS
 from sim.envs.physics import BatchPhysics
@@ -51,7 +51,11 @@ class EnvConfig:
     # Sample efficiency (the paper's formulation plus early termination on large deviation).
     terminate_on_deviation: bool = True
     max_torso_height_error: float = 0.12  # m
-    max_orientation_error: float = 0.8  # rad
+    # Tilt from the reference: the angle between the torso's up axis and the reference's.
+    # Heading is left out: in a fast turn the torso lags the path frame's yaw by up to its
+    # clamp (0.6 rad), which is no fall, and a full orientation error then ended episodes
+    # at a tilt of 0.45 rad.
+    max_tilt_error: float = 0.8  # rad
     init_joint_noise: float = 0.03  # rad, on reference state initialisation
     action_clip: float = 4.0
     # Commands move towards each new random target at a bounded rate (a full-range sweep
@@ -67,6 +71,13 @@ class EnvConfig:
     # uniform scale that leaves the optimal policy unchanged but keeps value targets small
     # (about 0.4 per step instead of 20), which the critic learns far more easily.
     reward_scale: float = DT
+
+
+def tilt_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(N,) angle (rad) between the up axes of orientations a and b (N, 4), whatever their yaw."""
+    up = np.array([0.0, 0.0, 1.0])
+    cos = np.einsum("ni,ni->n", rotate(a, up), rotate(b, up))
+    return np.arccos(np.clip(cos, -1.0, 1.0))
 
 
 class PuppetEnv:
@@ -215,7 +226,7 @@ class PuppetEnv:
         deviated = np.zeros_like(fell)
         if cfg.terminate_on_deviation:
             deviated = ((np.abs(pos[:, 2] - ref.torso_pos[:, 2]) > cfg.max_torso_height_error)
-                        | (np.linalg.norm(box_minus(quat, ref.torso_quat), axis=1) > cfg.max_orientation_error))
+                        | (tilt_between(quat, ref.torso_quat) > cfg.max_tilt_error))
         terminated = fell | deviated | ~np.isfinite(ph.state).all(axis=1)
         timeout = (self.episode_length >= self.max_episode_length) & ~terminated
         done = terminated | timeout
