@@ -34,6 +34,7 @@ import torch
 import yaml
 from tensordict import TensorDict
 
+from puppet.control.disturbance import ALL, SHORT_LARGE
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import make_task
 from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
@@ -87,6 +88,10 @@ class TrainConfig:
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0}
+# The iteration each disturbance category began at, for checkpoints saved before this was
+# recorded: those never trained with the large torso push (a reset drew a whole off duration,
+# 12-15 s, longer than an episode), so it begins where such a run resumes.
+LEGACY_DISTURBANCE_STARTS = {"short_small": 0, "long_small": 0}
 # How the run began: a resumed run always reports (and, within the warm-up, uses) its own.
 STARTED_WITH = ("init_std", "init_actor", "critic_warmup_iterations")
 
@@ -184,6 +189,8 @@ class Trainer:
         self._set_symmetry()
         self.iteration = 0
         self.samples = 0
+        # Each category ramps in over curriculum_iterations from the iteration it began at.
+        self.disturbance_starts = {c.name: 0 for c in ALL}
         self.command_scale = cfg.command_scale_start
         self.wall_seconds = 0.0
         self.dir = cfg.run_dir()
@@ -210,7 +217,7 @@ class Trainer:
     def save(self) -> None:
         state = self.alg.save()
         state.update(iteration=self.iteration, samples=self.samples, wall_seconds=self.wall_seconds,
-                     command_scale=self.command_scale,
+                     command_scale=self.command_scale, disturbance_starts=self.disturbance_starts,
                      config=dataclasses.asdict(self.cfg), commit=git_commit())
         tmp = self.checkpoint_path.with_suffix(".tmp")
         torch.save(state, tmp)
@@ -246,7 +253,21 @@ class Trainer:
         self.samples = state["samples"]
         self.wall_seconds = state["wall_seconds"]
         self.command_scale = state.get("command_scale", self.cfg.command_scale_start)
+        saved_starts = state.get("disturbance_starts", LEGACY_DISTURBANCE_STARTS)
+        self.disturbance_starts = {c.name: saved_starts.get(c.name, self.iteration) for c in ALL}
         return True
+
+    def _ramp_disturbances(self) -> None:
+        """The paper's linear ramp over curriculum_iterations, from the run's start; a category
+        a run began later (the large push, for runs from before it could strike) ramps in over
+        as many iterations from its own start, on top."""
+        def ramp(start: int) -> float:
+            return min(1.0, max(0, self.iteration - start) / max(1, self.cfg.curriculum_iterations))
+
+        d = self.env.disturbances
+        d.scale = ramp(0)
+        for name, start in self.disturbance_starts.items():
+            d.set_category_scale(name, ramp(start) if start > 0 else 1.0)
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -336,7 +357,7 @@ class Trainer:
             while self.iteration < cfg.iterations and not self._stop:
                 t0 = time.time()
                 if self.env.disturbances:
-                    self.env.disturbances.scale = min(1.0, self.iteration / max(1, cfg.curriculum_iterations))
+                    self._ramp_disturbances()
                 self.env.command_scale = self.command_scale
                 terms: dict[str, float] = {}
                 fell = zero_reward = terminations = 0.0
@@ -379,6 +400,9 @@ class Trainer:
                     "zero_reward_fraction": round(zero_reward, 3),
                     "command_scale": round(self.command_scale, 3),
                     "disturbance_scale": round(self.env.disturbances.scale, 3) if self.env.disturbances else 0.0,
+                    "disturbance_category_scales": {
+                        c.name: round(self.env.disturbances.category_scale(c.name), 3) for c in ALL}
+                    if self.env.disturbances else {},
                     "learning_rate": float(self.alg.learning_rate),
                     "critic_learning_rate": float(self.alg.optimizer.param_groups[-1]["lr"]),
                     "action_std": float(self.alg.get_policy().distribution.std.mean().detach()) if hasattr(
@@ -389,10 +413,11 @@ class Trainer:
                 logf.write(json.dumps(record) + "\n")
                 logf.flush()
                 log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  zero %.2f  "
-                         "cmd %.2f  dist %.2f  term/step %.1e  std %.3f  lr %.1e", self.iteration,
+                         "cmd %.2f  dist %.2f (large push %.2f)  term/step %.1e  std %.3f  lr %.1e", self.iteration,
                          self.samples / 1e6, record["steps_per_s"], sum(terms.values()),
                          record["episode_length"] and round(record["episode_length"]), zero_reward,
-                         self.command_scale, record["disturbance_scale"], terminations,
+                         self.command_scale, record["disturbance_scale"],
+                         record["disturbance_category_scales"].get(SHORT_LARGE.name, 0.0), terminations,
                          record["action_std"] or 0.0, record["learning_rate"])
                 if self.iteration % cfg.save_every == 0:
                     self.save()

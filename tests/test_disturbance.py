@@ -1,6 +1,7 @@
 """The disturbance process follows the paper's table."""
 
 import numpy as np
+import pytest
 
 from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, DisturbanceProcess
 
@@ -65,3 +66,15 @@ def test_every_category_strikes_within_a_training_episode():
     assert first_on.min() < 0.5  # pushes no longer wait for the shortest off duration (1 s)
     p.reset()
     assert not p.active.any() and np.all(p.timer >= 0) and np.all(p.timer <= 15.0)
+
+
+def test_one_category_ramps_on_top_of_the_curriculum():
+    p = DisturbanceProcess(2, ALL, np.random.default_rng(4), scale=0.5)
+    p.wrench[:] = 1.0
+    p.set_category_scale(SHORT_LARGE.name, 0.2)
+    torso = p.bodies.index("torso")  # long/small and short/large
+    np.testing.assert_allclose(p.wrenches()[:, torso], 0.5 * (1.0 + 0.2))
+    np.testing.assert_allclose(p.wrenches()[:, p.bodies.index("head")], 0.5)  # long/small only
+    assert p.category_scale(SHORT_LARGE.name) == 0.5 * 0.2 and p.category_scale("long_small") == 0.5
+    with pytest.raises(ValueError, match="no disturbance category 'gust'.*short_small"):
+        p.set_category_scale("gust", 1.0)

@@ -287,3 +287,31 @@ def test_deviation_termination_measures_tilt_and_ignores_heading():
     assert lenient.step(hold)[4]["deviated"] == 0.0
     strict.close()
     lenient.close()
+
+
+def test_a_run_from_before_the_large_push_ramps_it_in_from_where_it_resumes(tmp_path):
+    import torch
+
+    from sim.train import Trainer, parse_args
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path), "--curriculum-iterations", "4"]
+    first = Trainer(parse_args(base + ["--iterations", "2"])[0])
+    first.train()
+    d = first.env.disturbances
+    assert d.category_scale("short_large") == d.category_scale("short_small") == d.scale == 0.25
+    state = torch.load(first.checkpoint_path, weights_only=False)
+    assert state["disturbance_starts"] == {"short_small": 0, "long_small": 0, "short_large": 0}
+    del state["disturbance_starts"]  # as saved before the large push could strike
+    torch.save(state, first.checkpoint_path)
+    cfg, flags = parse_args(base + ["--iterations", "4"])
+    legacy = Trainer(cfg)
+    assert legacy.load(inherit=flags["inherit"])
+    assert legacy.disturbance_starts == {"short_small": 0, "long_small": 0, "short_large": 2}
+    legacy.train()  # iterations 2 and 3: the small ones at 2/4 and 3/4, the push at 0 and 1/4
+    d = legacy.env.disturbances
+    assert d.scale == 0.75 and d.category_scale("short_large") == pytest.approx(0.75 * 0.25)
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    assert log[-1]["disturbance_category_scales"]["short_large"] == pytest.approx(0.188, abs=1e-3)
+    for t in (first, legacy):
+        t.env.close()

@@ -3,7 +3,8 @@
 For each (category, body) slot a force and torque, drawn uniformly per
 dimension with a random sign, is applied for a random "on" duration, then a
 random "off" duration follows. The process runs independently per body and
-per environment; ``scale`` implements the training curriculum (0 to 1).
+per environment; ``scale`` implements the training curriculum (0 to 1), and
+``set_category_scale`` one category's own ramp on top of it.
 """
 
 from __future__ import annotations
@@ -66,7 +67,20 @@ class DisturbanceProcess:
         self.active = np.zeros((num_envs, S), dtype=bool)
         self.timer = np.zeros((num_envs, S))
         self.wrench = np.zeros((num_envs, S, 6))
+        self._slot_scale = np.ones(S)
         self.reset()
+
+    def set_category_scale(self, name: str, value: float) -> None:
+        """Scale one category's wrenches (0 to 1) on top of ``scale``."""
+        slots = [i for i, (c, _) in enumerate(self.slots) if c.name == name]
+        if not slots:
+            raise ValueError(f"no disturbance category {name!r} here; have "
+                             f"{', '.join(dict.fromkeys(c.name for c, _ in self.slots))}")
+        self._slot_scale[slots] = value
+
+    def category_scale(self, name: str) -> float:
+        """The effective scale of one category's wrenches (``scale`` times its own)."""
+        return self.scale * float(self._slot_scale[[c.name for c, _ in self.slots].index(name)])
 
     def reset(self, env_ids: np.ndarray | slice | None = None) -> None:
         """All slots off, each at a random point of a random off duration.
@@ -103,7 +117,7 @@ class DisturbanceProcess:
         return True
 
     def wrenches(self) -> np.ndarray:
-        """(N, B, 6) summed world-frame wrench per body, times the curriculum scale."""
+        """(N, B, 6) summed world-frame wrench per body, times the curriculum scales."""
         out = np.zeros((self.num_envs, len(self.bodies), 6))
-        np.add.at(out, (slice(None), self._slot_body), self.wrench)
+        np.add.at(out, (slice(None), self._slot_body), self.wrench * self._slot_scale[:, None])
         return out * self.scale
