@@ -1,0 +1,23 @@
+task: jump
+num_envs: 2048
+steps_per_env: 24
+hidden:
+- 256
+- 256
+- 256
+learning_rate: 0.001
+init_std: 0.1
+iterations: 100000
+budget_minutes: 0.0
+save_every: 10
+curriculum_iterations: 200
+command_scale_start: 0.1
+command_scale_step: 0.02
+seed: 0
+num_threads: 1
+checkpoint_dir: policies/checkpoints/jump
+init_actor: policies/checkpoints/jump/warmstart.pt
+critic_warmup_iterations: 10
+critic_min_learning_rate: 0.0001
+symmetry: true
+mirror_loss_coeff: 100.0
