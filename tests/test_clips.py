@@ -1,6 +1,7 @@
 """Clip format: interpolation, looping, validation errors, and the character's library."""
 
 import math
+from pathlib import Path
 
 import pytest
 import yaml
@@ -118,6 +119,22 @@ def test_the_character_library_is_complete():
         kinds = {tr.target.kind for tr in lib.get(name).tracks}
         assert kinds == {"show"}, name
         assert lib.get(name).audio, name
+
+
+def test_a_bare_yes_as_a_sound_says_to_quote_it(tmp_path):
+    doc = yaml.safe_load(Path(CLIPS_DIR, "yes.yaml").read_text())
+    doc["audio"] = yaml.safe_load("[{t: 0.1, sound: yes}]")
+    with pytest.raises(ClipError, match=r"audio\[0\]\.sound: expected a sound name, got True .*quote it"):
+        parse_clip(doc, tmp_path / "yes.yaml")
+
+
+def test_every_sound_a_shipped_clip_plays_is_shipped():
+    from puppet.onboard.audio.clips import ClipLibrary as SoundLibrary
+
+    sounds = SoundLibrary()
+    lib = ClipLibrary.load(CLIPS_DIR)
+    missing = {(name, m.sound) for name in lib.names() for m in lib.get(name).audio if m.sound not in sounds}
+    assert not missing, f"clips play sounds that shows/sounds lacks: {sorted(missing)}"
     # The background blinks: eye radius dips well below 1 at least twice per loop.
     bg = lib.get("background")
     radius = [_value(bg, "eye_radius", k / 100)[0] for k in range(int(bg.duration * 100))]

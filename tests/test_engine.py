@@ -297,7 +297,7 @@ def test_lamp_toggle_and_audio(engine):
     outs = d.tap("paddle3")  # R5
     assert [(c.kind, c.name) for o in outs for c in o.audio] == [("play", "expressive")]
     outs = d.tap("paddle1") + [d.tick() for _ in range(10)]  # R4 short: yes, with its marker
-    assert ("play", "yes_hum", "yes") in [(c.kind, c.name, c.clip) for o in outs for c in o.audio]
+    assert ("play", "yes", "yes") in [(c.kind, c.name, c.clip) for o in outs for c in o.audio]
 
 
 def test_deterministic_replay(model, library):

@@ -19,4 +19,4 @@ tracks:
     interp: slerp
     keys: [[0.0, [0, 0, 0]], [0.4, [0, 0.1, 0]], [1.8, [0, 0.1, 0]], [2.2, [0, 0, 0]]]
 audio:
-  - {t: 0.2, sound: angry_growl}
+  - {t: 0.2, sound: angry}

@@ -17,4 +17,4 @@ tracks:
     interp: cubic
     keys: [[0.0, [0, 0, 0.34]], [0.5, [0, 0, 0.31]], [2.0, [0, 0, 0.31]], [2.4, [0, 0, 0.34]]]
 audio:
-  - {t: 0.1, sound: anxious_whimper}
+  - {t: 0.1, sound: anxious}

@@ -10,4 +10,4 @@ tracks:
     interp: cubic
     keys: [[0.0, 0.0], [0.8, 0.9], [2.0, 0.9], [3.0, 0.0]]
 audio:
-  - {t: 2.4, sound: bow_chime}
+  - {t: 2.4, sound: chirp}

@@ -19,4 +19,4 @@ tracks:
     interp: linear
     keys: [[0.0, [0.3, 0.8, 1.0]], [0.3, [0.3, 1.0, 0.5]], [2.3, [0.3, 1.0, 0.5]], [2.6, [0.3, 0.8, 1.0]]]
 audio:
-  - {t: 0.3, sound: curious_hmm}
+  - {t: 0.3, sound: curious}

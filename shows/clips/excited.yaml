@@ -13,4 +13,4 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.2, 0.9], [0.35, 0.6], [0.5, 0.9], [0.65, 0.6], [0.8, 0.9], [2.6, 0.9], [3.0, 0.0]]
 audio:
-  - {t: 0.1, sound: excited_squeal}
+  - {t: 0.1, sound: happy}

@@ -16,4 +16,4 @@ tracks:
     interp: step
     keys: [[0.0, 0.0], [1.0, 0.5], [1.25, 0.0], [2.0, 0.5], [2.25, 0.0], [3.0, 0.5], [3.25, 0.0]]
 audio:
-  - {t: 0.0, sound: dance_tune}
+  - {t: 0.0, sound: happy}

@@ -13,5 +13,5 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.85, 0.0], [0.9, 1.0], [1.3, 0.0]]
 audio:
-  - {t: 0.55, sound: jump_hup}
-  - {t: 1.35, sound: land_thud}
+  - {t: 0.55, sound: alert}
+  - {t: 1.35, sound: beep_short}

@@ -10,4 +10,4 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.3, -0.4], [1.4, -0.4], [1.8, 0.0]]
 audio:
-  - {t: 0.1, sound: no_grumble}
+  - {t: 0.1, sound: "no"}

@@ -19,5 +19,5 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.5, 0.6], [3.5, 0.6], [4.0, 0.0]]
 audio:
-  - {t: 1.0, sound: scan_beep}
-  - {t: 3.2, sound: scan_beep}
+  - {t: 1.0, sound: scan}
+  - {t: 3.2, sound: scan}

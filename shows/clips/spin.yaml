@@ -13,4 +13,4 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [1.0, 0.8], [3.0, 0.8], [4.0, 0.0]]
 audio:
-  - {t: 0.3, sound: spin_whoosh}
+  - {t: 0.3, sound: chirp}

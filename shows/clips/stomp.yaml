@@ -10,5 +10,5 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.7, 0.2], [0.75, -0.5], [0.9, 0.2], [1.7, 0.2], [1.75, -0.5], [1.9, 0.2], [3.0, 0.0]]
 audio:
-  - {t: 0.75, sound: stomp_thud}
-  - {t: 1.75, sound: stomp_thud}
+  - {t: 0.75, sound: angry}
+  - {t: 1.75, sound: angry}

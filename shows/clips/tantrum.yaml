@@ -14,4 +14,4 @@ tracks:
     interp: linear
     keys: [[0.0, 0.0], [0.2, -1.2], [0.4, -0.6], [0.6, -1.2], [0.8, -0.6], [1.0, -1.2], [3.6, -1.2], [4.0, 0.0]]
 audio:
-  - {t: 0.1, sound: tantrum_wail}
+  - {t: 0.1, sound: angry}

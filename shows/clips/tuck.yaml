@@ -23,4 +23,4 @@ tracks:
     interp: cubic
     keys: [[0.0, [0, 0, 0.34]], [0.8, [0, 0, 0.27]]]
 audio:
-  - {t: 0.0, sound: tuck_whirr}
+  - {t: 0.0, sound: beep_short}

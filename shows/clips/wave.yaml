@@ -10,4 +10,4 @@ tracks:
     interp: linear
     keys: [[0.0, [0.3, 0.8, 1.0]], [0.3, [0.5, 1.0, 0.8]], [2.7, [0.5, 1.0, 0.8]], [3.0, [0.3, 0.8, 1.0]]]
 audio:
-  - {t: 0.2, sound: hello_chirp}
+  - {t: 0.2, sound: chirp}

@@ -13,4 +13,4 @@ tracks:
     interp: cubic
     keys: [[0.0, 0.0], [0.35, 0.3], [0.95, 0.3], [1.6, 0.0]]
 audio:
-  - {t: 0.1, sound: yes_hum}
+  - {t: 0.1, sound: "yes"}
