@@ -216,7 +216,7 @@ def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, distur
             "target": target, "passed": bool(completed >= target), "mae_rad": mae,
             "paper_mae_rad": PAPER_MAE.get(task), "mean_velocity_error": float(np.mean(vel)) if vel else None,
             "mean_seconds": float(np.mean([r.seconds for r in runs])), "wall_s": round(time.time() - start, 1),
-            # Each seed's outcome, so that a failed trial can be rerun alone (run_trial(task, seed)).
+            # Each seed's outcome, so that a failed trial can be rerun alone: run_trial(task, seed).
             "per_seed": [{"seed": r.seed, "completed": r.completed, "seconds": round(r.seconds, 2)}
                          for r in runs],
         }

@@ -413,11 +413,12 @@ class Trainer:
                 logf.write(json.dumps(record) + "\n")
                 logf.flush()
                 log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  zero %.2f  "
-                         "cmd %.2f  dist %.2f (large push %.2f)  term/step %.1e  std %.3f  lr %.1e", self.iteration,
-                         self.samples / 1e6, record["steps_per_s"], sum(terms.values()),
+                         "cmd %.2f  dist %.2f (large push %.2f)  term/step %.1e  std %.3f  lr %.1e",
+                         self.iteration, self.samples / 1e6, record["steps_per_s"], sum(terms.values()),
                          record["episode_length"] and round(record["episode_length"]), zero_reward,
                          self.command_scale, record["disturbance_scale"],
-                         record["disturbance_category_scales"].get(SHORT_LARGE.name, 0.0), terminations,
+                         record["disturbance_category_scales"].get(SHORT_LARGE.name, 0.0),
+                         terminations,
                          record["action_std"] or 0.0, record["learning_rate"])
                 if self.iteration % cfg.save_every == 0:
                     self.save()

@@ -340,7 +340,8 @@ def parse_clip(data: Any, path: Path | str = "<memory>") -> Clip:
         if not _number(m["t"]) or not 0 <= m["t"] <= duration:
             raise fail(f"{where}.t", f"expected a time in [0, {duration}], got {m['t']!r}")
         if not isinstance(m["sound"], str) or not m["sound"]:
-            hint = " (YAML reads a bare yes or no as true or false: quote it)" if isinstance(m["sound"], bool) else ""
+            hint = (" (YAML reads a bare yes or no as true or false: quote it)"
+                    if isinstance(m["sound"], bool) else "")
             raise fail(f"{where}.sound", f"expected a sound name, got {m['sound']!r}{hint}")
         audio.append(AudioMarker(float(m["t"]), m["sound"]))
     return Clip(name, duration, loop, sustain, tuple(tracks),

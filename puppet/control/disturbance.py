@@ -70,17 +70,20 @@ class DisturbanceProcess:
         self._slot_scale = np.ones(S)
         self.reset()
 
-    def set_category_scale(self, name: str, value: float) -> None:
-        """Scale one category's wrenches (0 to 1) on top of ``scale``."""
+    def _category_slots(self, name: str) -> list[int]:
         slots = [i for i, (c, _) in enumerate(self.slots) if c.name == name]
         if not slots:
             raise ValueError(f"no disturbance category {name!r} here; have "
                              f"{', '.join(dict.fromkeys(c.name for c, _ in self.slots))}")
-        self._slot_scale[slots] = value
+        return slots
+
+    def set_category_scale(self, name: str, value: float) -> None:
+        """Scale one category's wrenches (0 to 1) on top of ``scale``."""
+        self._slot_scale[self._category_slots(name)] = value
 
     def category_scale(self, name: str) -> float:
         """The effective scale of one category's wrenches (``scale`` times its own)."""
-        return self.scale * float(self._slot_scale[[c.name for c, _ in self.slots].index(name)])
+        return self.scale * float(self._slot_scale[self._category_slots(name)[0]])
 
     def reset(self, env_ids: np.ndarray | slice | None = None) -> None:
         """All slots off, each at a random point of a random off duration.
