@@ -34,6 +34,8 @@ import numpy as np
 from puppet.control.lowlevel import target_to_action
 from puppet.control.rotations import box_minus
 from puppet.robot import ROBOT
+from sim.envs.tasks import make_task
+from sim.statics import SupportStatics
 
 log = logging.getLogger("sim.warmstart")
 LEGS = (ROBOT.indices("leg")[:5], ROBOT.indices("leg")[5:])  # left, right
@@ -54,6 +56,16 @@ class ControllerGains:
     roll_rate: float = -0.1
     swing_feedforward: float = 0.3  # fraction of the gravity feed-forward kept on a swing leg
     stiff_gain_scale: float = 8.0  # PD gain multiple used to find the static torques
+    lead: float = 0.0  # s: the reference is read this far ahead, for the lag of the soft PD
+
+
+# Walking, with the support statics as its feed-forward. Chosen by mean episode length of
+# 64 randomised environments stepping in place and at half the command ranges: the roll
+# loop wants the opposite sign once the stance hip carries its single-support torque, and
+# a 30 ms lead lifts the feet in time. In place it then survives 4.2 s on average (the
+# standing feed-forward: 2.7 s, with 11 % single support against the reference's 76 %);
+# at half the ranges 2.0 s (1.7 s).
+WALKING_GAINS = ControllerGains(pitch=4.0, pitch_rate=0.4, roll=3.0, roll_rate=0.4, lead=0.03)
 
 
 def gravity_feedforward(task, gains: ControllerGains = ControllerGains(), seconds: float = 2.0) -> np.ndarray:
@@ -81,34 +93,60 @@ def gravity_feedforward(task, gains: ControllerGains = ControllerGains(), second
 
 class BalanceController:
     """Joint setpoints from the true (privileged) state of a PuppetEnv, for any task: the
-    task's reference pose plus the standing feed-forward, posture and pitch corrections.
-    Without disturbances, from the start of the motion, it completes every happy dance and
-    88 % of excited motions (64 randomised environments each), 22 % of tantrums and no
-    jump; walking it survives for a second or two. Enough for a start."""
+    task's reference pose plus a feed-forward, posture and pitch corrections.
 
-    def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains()):
+    The feed-forward is the standing one (``feedforward``, most of it dropped on a swing
+    leg) or, given ``statics``, the exact static torques of the reference pose on its
+    planned support feet (sim/statics.py), which a step needs.
+    With the standing feed-forward and without disturbances, from the start of the motion,
+    it completes every happy dance and 88 % of excited motions (64 randomised environments
+    each), 22 % of tantrums and no jump; walking it survives for a second or two and
+    shuffles. Enough for a start. With the statics and WALKING_GAINS it steps (70 % single
+    support in place, 68 % at half the command ranges) and survives 2-4 s."""
+
+    def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains(),
+                 statics: SupportStatics | None = None):
         self.feedforward = feedforward
         self.gains = gains
+        self.statics = statics
 
     def __call__(self, env) -> np.ndarray:
         """(N, J) policy actions for the environments' current state."""
         g = self.gains
         ref, _ = env.task.reference(env.path_frame, env.phase, env.command)
+        ahead = ref
+        if g.lead > 0.0 and env.task.kind == "periodic":
+            phase = env.phase + g.lead * env.task.phase_rate(env.command)
+            ahead, _ = env.task.reference(env.path_frame, phase, env.command)
         _, quat, _, _ = env.torso()
         error = box_minus(quat, ref.torso_quat)  # body frame: +y tips the torso forward
         rate = env.physics.qvel[:, 3:6]  # free joint angular velocity is in the body frame
-        setpoint = ref.q + g.posture * (ref.q - env.q_measured)
-        setpoint[:, ROBOT.indices("neck")] += self.feedforward[ROBOT.indices("neck")]
+        setpoint = ahead.q + g.posture * (ahead.q - env.q_measured)
+        if self.statics is not None:
+            setpoint += self.statics.torques(ahead) / ROBOT.actuator_param("kp")
+        else:
+            setpoint[:, ROBOT.indices("neck")] += self.feedforward[ROBOT.indices("neck")]
         stance = ref.contact.astype(float)  # (N, 2): the reference's feet on the ground
         pitch = g.pitch * error[:, 1] + g.pitch_rate * rate[:, 1]
         roll = g.roll * error[:, 0] + g.roll_rate * rate[:, 0]
         for side, leg in enumerate(LEGS):
             on = stance[:, side]
-            # A swing leg carries no weight: most of the feed-forward would only lift it.
-            setpoint[:, leg] += (on + (1 - on) * g.swing_feedforward)[:, None] * self.feedforward[leg]
+            if self.statics is None:
+                # A swing leg carries no weight: most of the feed-forward would only lift it.
+                setpoint[:, leg] += (on + (1 - on) * g.swing_feedforward)[:, None] * self.feedforward[leg]
             setpoint[:, ANKLES[side]] += on * pitch
             setpoint[:, HIP_ROLLS[side]] += on * roll
         return target_to_action(setpoint)
+
+
+def controller_for(task_name: str) -> BalanceController:
+    """The warm-start controller of a task: walking steps on the support statics, every
+    other task balances on the standing feed-forward (walking and the episodic motions
+    start and end at the standing pose, and their supporting legs carry the same weight)."""
+    feedforward = gravity_feedforward(make_task("standing"))
+    if task_name == "walking":
+        return BalanceController(feedforward, WALKING_GAINS, SupportStatics())
+    return BalanceController(feedforward)
 
 
 def collect(env, controller: BalanceController, policy=None, steps: int = 150,
@@ -176,13 +214,10 @@ def warm_start(task_name: str = "standing", *, num_envs: int = 256, rounds: int 
     import torch
 
     from sim.envs.env import EnvConfig, PuppetEnv
-    from sim.envs.tasks import make_task
 
     torch.manual_seed(seed)
     task = make_task(task_name)
-    # The feed-forward of the standing pose serves every task: walking and the episodic
-    # motions start and end there, and their supporting legs carry the same weight.
-    controller = BalanceController(gravity_feedforward(make_task("standing")))
+    controller = controller_for(task_name)
     log.info("gravity feed-forward (rad): %s", np.round(controller.feedforward, 3).tolist())
     env = PuppetEnv(task, EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads))
     env.command_scale = command_scale
@@ -221,9 +256,10 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=150, help="policy steps per round")
     p.add_argument("--hidden", type=int, nargs="+", default=[256, 256, 256])
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=2, help="simulation threads")
     a = p.parse_args(argv)
     mlp, report = warm_start(a.task, num_envs=a.num_envs, rounds=a.rounds, steps=a.steps,
-                             hidden=tuple(a.hidden), seed=a.seed)
+                             hidden=tuple(a.hidden), seed=a.seed, num_threads=a.threads)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     torch.save({"task": a.task, "hidden": list(a.hidden), "mlp_state_dict": mlp.state_dict(),
                 "report": report}, a.out)
