@@ -28,7 +28,8 @@ def ramp(tau: float, duration: float, T: float, sustain: bool = False) -> float:
         return 0.0
     w = tau / T
     if not sustain:
-        w = min(w, (duration - tau) / T)
+        out = (duration - tau) / T
+        w = out if out < w else w  # min(w, out); conditionals beat the builtins per tick
     return 0.0 if w <= 0.0 else 1.0 if w >= 1.0 else w
 
 
@@ -50,9 +51,12 @@ class Fader:
 
     def value(self, t: float) -> float:
         step = (t - self._t0) / self.T
+        # min(1.0, v) and max(0.0, v) as conditionals: the builtins cost more than the rest.
         if self._target == 1.0:
-            return min(1.0, self._v0 + step)
-        return max(0.0, self._v0 - step)
+            v = self._v0 + step
+            return v if v < 1.0 else 1.0
+        v = self._v0 - step
+        return v if v > 0.0 else 0.0
 
 
 @dataclass
@@ -68,8 +72,10 @@ class Playback:
 
     def _weight(self, tau: float, T: float, at_release: float) -> float:
         w = ramp(tau, self.clip.duration, T, self.clip.sustain)
-        if self.released is not None:
-            w = min(w, max(0.0, at_release - (self.start + tau - self.released) / T))
+        if self.released is not None:  # w = min(w, max(0.0, fade)), as conditionals
+            fade = at_release - (self.start + tau - self.released) / T
+            fade = fade if fade > 0.0 else 0.0
+            w = fade if fade < w else w
         return w
 
     def weights(self, t: float) -> tuple[float, float]:
@@ -98,16 +104,16 @@ def blend_clip(state: list[float], clip: Clip, tau: float, alpha: float, beta: f
         return
     lt = clip.local_time(tau)
     for track in clip.tracks:
-        value = track.evaluate(lt)
         target = track.target
         kind = target.kind
         if kind == "orientation":
             if alpha > 0.0:
+                value = track.evaluate(lt)
                 cur = (state[QUAT], state[QUAT + 1], state[QUAT + 2], state[QUAT + 3])
                 state[QUAT:QUAT + 4] = Q.slerp(cur, value, alpha)  # type: ignore[arg-type]
             continue
         w = beta if kind == "show" else alpha
-        if w <= 0.0:
+        if w <= 0.0:  # weight 0: this layer leaves the track's channels as they are
             continue
-        for ch, v in zip(target.channels, value):
+        for ch, v in zip(target.channels, track.evaluate(lt)):
             state[ch] += w * (v - state[ch])

@@ -171,12 +171,13 @@ class Track:
             return tuple([x + u * (y - x) for x, y in zip(a, b)])
         if interp == "slerp":
             return Q.slerp(a, b, u)  # type: ignore[arg-type]
-        # Cubic Hermite with Catmull-Rom tangents.
+        # Cubic Hermite with Catmull-Rom tangents (float literals: mixed int/float arithmetic is
+        # slower in CPython, and gives the same results).
         h = t1 - t0
         u2 = u * u
         u3 = u2 * u
-        h00, h01 = 2 * u3 - 3 * u2 + 1, -2 * u3 + 3 * u2
-        h10, h11 = h * (u3 - 2 * u2 + u), h * (u3 - u2)
+        h00, h01 = 2.0 * u3 - 3.0 * u2 + 1.0, -2.0 * u3 + 3.0 * u2
+        h10, h11 = h * (u3 - 2.0 * u2 + u), h * (u3 - u2)
         ma, mb = self.tangents[k], self.tangents[k + 1]  # type: ignore[index]
         if len(a) == 1:
             return (h00 * a[0] + h10 * ma[0] + h01 * b[0] + h11 * mb[0],)
@@ -200,7 +201,9 @@ class Clip:
         """Clip time for playback time ``tau``: wrapped for loops, clamped otherwise."""
         if self.loop:
             return tau % self.duration
-        return min(max(tau, 0.0), self.duration)
+        # min(max(tau, 0.0), duration) as conditionals: cheaper than the builtins per tick.
+        tau = 0.0 if 0.0 > tau else tau
+        return self.duration if self.duration < tau else tau
 
     def sample(self, tau: float) -> list[tuple[Track, tuple[float, ...]]]:
         """(track, value) for every track at playback time ``tau`` (s)."""

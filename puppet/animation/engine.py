@@ -43,8 +43,8 @@ from puppet.control.modes import (
 )
 from puppet.control.commands import ShowCommand, StandCommand, WalkCommand
 from puppet.input.frame import InputFrame
-from puppet.input.gestures import Mapper
-from puppet.input.mapping import AXIS_INTENTS, ButtonMap
+from puppet.input.gestures import ZERO_AXES, Mapper
+from puppet.input.mapping import ButtonMap
 
 log = logging.getLogger(__name__)
 
@@ -52,8 +52,8 @@ BACKGROUND_CLIP = "background"
 TUCK_CLIP = "tuck"
 EPISODIC_ACK_TIMEOUT_S = 0.5  # unlock input if the onboard side never reports "episodic"
 AUDIO_LEVELS = ("normal", "low")
-_ZERO_AXES = dict.fromkeys(AXIS_INTENTS, 0.0)
 _LAMP = SHOW_CHANNELS.index("lamp")
+_STILL = Velocity()  # the velocity command when not walking
 
 
 class AudioCue(NamedTuple):
@@ -167,6 +167,7 @@ class AnimationEngine:
             raise ValueError("the command field order in puppet/control/commands.py changed; "
                              "update the extraction in puppet/animation/engine.py")
         self._nominal_head_inv = Q.conj(self.chain.nominal_head.quat)
+        self._nominal_head_height = self.chain.nominal_head.height
         self.reset()
 
     def reset(self) -> None:
@@ -311,11 +312,11 @@ class AnimationEngine:
         locked = self._episodic is not None or mode == "episodic"
         joystick = "off" if locked or mode not in ("stand", "walk") else \
             "peri" if mode == "walk" else "perp"
-        axes = intents.axes if joystick != "off" else _ZERO_AXES
+        axes = intents.axes if joystick != "off" else ZERO_AXES
         gain_full = "velocity_gain_full" in intents.holds
         gain = self.joystick.cfg.gain_high if gain_full else self.joystick.cfg.gain_low
         blended = self.joystick.configuration(state)
-        velocity = self.joystick.velocity(axes, gain) if joystick == "peri" else Velocity()
+        velocity = self.joystick.velocity(axes, gain) if joystick == "peri" else _STILL
         modulation = self.joystick.speed_modulation(velocity)
         show = state[:N_SHOW]
         self.joystick.modulate(show, modulation)
@@ -328,7 +329,7 @@ class AnimationEngine:
         h_roll, h_pitch, h_yaw = Q.to_zyx(Q.mul(self._nominal_head_inv, head.quat))
         t_roll, t_pitch, t_yaw = Q.to_zyx(config.torso_quat)
         # Field order: StandCommand / WalkCommand (head fields first, checked at construction).
-        head_cmd = [head.height - self.chain.nominal_head.height, h_roll, h_pitch, h_yaw]
+        head_cmd = [head.height - self._nominal_head_height, h_roll, h_pitch, h_yaw]
         stand = self._stand(head_cmd + [config.torso_pos[2], t_roll, t_pitch, t_yaw])
         walk = self._walk(head_cmd + [velocity.vx, velocity.vy, velocity.yaw_rate])
         show_cmd = self._show(show)

@@ -29,6 +29,13 @@ from puppet.robot import ROBOT, RobotDescription
 NECK_ORDER = ("neck_forward", "neck_pitch", "neck_yaw", "neck_roll")
 
 
+def _clamp(x: float, lo: float, hi: float) -> float:
+    """Exactly ``min(max(x, lo), hi)`` (NaN and signed zeros alike), at a fraction of the
+    cost: the builtins take ~0.1 us a call, which adds up at 50 Hz."""
+    x = lo if lo > x else x
+    return hi if hi < x else x
+
+
 class Configuration(NamedTuple):
     """The robot configuration c_t the engine works on (leg joints are not part of it).
 
@@ -76,8 +83,10 @@ class HeadChain:
         """Head pose of the configuration (torso position m, torso orientation, neck rad)."""
         fwd, pitch, yaw, roll = neck
         w, x, y, z = torso_quat
-        # Height: z of p_t + R_t (b + Ry(fwd) (0, 0, L)); only R_t's last row matters.
-        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        # Height: z of p_t + R_t (b + Ry(fwd) (0, 0, L)); only R_t's last row matters. (Float
+        # literals throughout: mixed int/float arithmetic is slower in CPython, same results.)
+        r30, r31 = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x)
+        r32 = 1.0 - 2.0 * (x * x + y * y)
         L, b = self.length, self.base
         height = (torso_pos[2] + r30 * (b[0] + L * math.sin(fwd)) + r31 * b[1]
                   + r32 * (b[2] + L * math.cos(fwd)))
@@ -93,7 +102,8 @@ class HeadChain:
     def reach(self, torso_pos: tuple[float, float, float], torso_quat: Q.Quat) -> float:
         """The highest head joint centre (m) the neck can reach from this torso pose."""
         w, x, y, z = torso_quat
-        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        r30, r31 = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x)
+        r32 = 1.0 - 2.0 * (x * x + y * y)
         b = self.base
         return torso_pos[2] + r30 * b[0] + r31 * b[1] + r32 * b[2] + self.length * math.hypot(r30, r32)
 
@@ -108,12 +118,14 @@ class HeadChain:
         """
         # rel = R_t^T R_h = Ry(a) Rz(yaw) Rx(roll); only five of its entries are needed.
         w, x, y, z = Q.mul(Q.conj(torso_quat), head.quat)
-        s = 2 * (x * y + w * z)  # rel[1][0]
+        s = 2.0 * (x * y + w * z)  # rel[1][0]
         yaw = math.asin(1.0 if s > 1.0 else -1.0 if s < -1.0 else s)
-        roll = math.atan2(-2 * (y * z - w * x), 1 - 2 * (x * x + z * z))  # -rel[1][2], rel[1][1]
-        pitch_sum = math.atan2(-2 * (x * z - w * y), 1 - 2 * (y * y + z * z))  # -rel[2][0], rel[0][0]
+        # roll from -rel[1][2], rel[1][1]; pitch_sum from -rel[2][0], rel[0][0]
+        roll = math.atan2(-2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + z * z))
+        pitch_sum = math.atan2(-2.0 * (x * z - w * y), 1.0 - 2.0 * (y * y + z * z))
         w, x, y, z = torso_quat
-        r30, r31, r32 = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
+        r30, r31 = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x)
+        r32 = 1.0 - 2.0 * (x * x + y * y)
         L, b = self.length, self.base
         rho = L * math.hypot(r30, r32)
         phi0 = math.atan2(r30, r32)
@@ -124,6 +136,6 @@ class HeadChain:
         # Orientation before height: keep neck_pitch = pitch_sum - fwd inside its range if the
         # forward joint can, and let the height give way.
         fwd = min(max(fwd, lo[0], pitch_sum - hi[1]), hi[0], pitch_sum - lo[1])
-        fwd = min(max(fwd, lo[0]), hi[0])
-        return (fwd, min(max(pitch_sum - fwd, lo[1]), hi[1]), min(max(yaw, lo[2]), hi[2]),
-                min(max(roll, lo[3]), hi[3]))
+        fwd = _clamp(fwd, lo[0], hi[0])
+        return (fwd, _clamp(pitch_sum - fwd, lo[1], hi[1]), _clamp(yaw, lo[2], hi[2]),
+                _clamp(roll, lo[3], hi[3]))

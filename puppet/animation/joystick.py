@@ -130,8 +130,10 @@ class JoystickLayer:
         torso_quat = Q.from_zyx(roll, pitch, yaw)
         target = self._head_target(head, axes, g_pitch, g_yaw)
         # A head raised (D-pad up) past the neck's reach lifts the torso, within its height range.
-        lift = max(0.0, axes["head_height"]) * cfg.head_up
-        short = min(lift, target.height - self.chain.reach((px, py, pz), torso_quat))
+        hh = axes["head_height"]
+        lift = (hh if hh > 0.0 else 0.0) * cfg.head_up  # max(0, hh): conditionals beat builtins
+        short = target.height - self.chain.reach((px, py, pz), torso_quat)
+        short = short if short < lift else lift  # min(lift, short)
         if short > 0.0:
             pz = max(pz, min(pz + short, _S["torso_height"].upper))
         torso_pos = (px, py, pz)
@@ -159,7 +161,8 @@ class JoystickLayer:
     def speed_modulation(self, v: Velocity) -> float:
         """0 below ``modulation_start`` of top speed, rising to 1 at top speed."""
         cfg = self.cfg
-        s = max(abs(v.vx) / cfg.vx_forward, abs(v.vy) / cfg.vy)
+        sx, sy = abs(v.vx) / cfg.vx_forward, abs(v.vy) / cfg.vy
+        s = sy if sy > sx else sx  # max(sx, sy)
         return _clip((s - cfg.modulation_start) / (1.0 - cfg.modulation_start), 0.0, 1.0)
 
     def modulate(self, show: list[float], m: float) -> None:

@@ -62,7 +62,8 @@ def slerp(a: Quat, b: Quat, u: float) -> Quat:
         b = (-b[0], -b[1], -b[2], -b[3])
         dot = -dot
     if dot > 0.9995:  # nearly parallel: normalised lerp is exact to ~1e-7
-        return normalize(tuple(a[i] + u * (b[i] - a[i]) for i in range(4)))  # type: ignore[arg-type]
+        return normalize((a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]),
+                          a[2] + u * (b[2] - a[2]), a[3] + u * (b[3] - a[3])))
     theta = math.acos(dot)
     s = math.sin(theta)
     wa, wb = math.sin((1.0 - u) * theta) / s, math.sin(u * theta) / s

@@ -17,6 +17,8 @@ from typing import NamedTuple
 from puppet.input.frame import AXES, InputFrame
 from puppet.input.mapping import AXIS_INTENTS, Binding, ButtonMap
 
+ZERO_AXES = dict.fromkeys(AXIS_INTENTS, 0.0)  # every axis intent at rest; copy before changing it
+
 
 class Intents(NamedTuple):
     """What the operator asks for in one tick.
@@ -34,7 +36,7 @@ class Intents(NamedTuple):
 
 def _held_inputs(frame: InputFrame) -> set[str]:
     """Buttons, paddles, keys and trackpad quadrants (``pad0_upper_left``) held in ``frame``."""
-    held = set(frame.buttons) | set(frame.paddles)
+    held = {*frame.buttons, *frame.paddles}
     for touch in frame.touches:
         held.add(f"pad{touch.pad}_{touch.quadrant()}")
     return held
@@ -52,20 +54,19 @@ class Mapper:
         # Per input: time it went down and the modifier held then ("" for none), or absent.
         self._down: dict[str, tuple[float, str]] = {}
         self._long_fired: set[int] = set()
+        # The axis bindings resolved once (whether each pair input is an axis), for update's
+        # per-tick loop: (intent, axis input or None, scale, positive, is axis, negative, is axis).
+        self._axis_rules = tuple((a.intent, a.input, a.scale, a.positive, a.positive in AXES,
+                                  a.negative, a.negative in AXES) for a in button_map.axes)
 
     def reset(self) -> None:
         self._down.clear()
         self._long_fired.clear()
 
-    def _value(self, name: str, frame: InputFrame, held: set[str]) -> float:
-        if name in AXES:
-            return frame.axis(name)
-        return 1.0 if name in held else 0.0
-
     def update(self, frame: InputFrame, t: float) -> Intents:
         if not frame.connected:  # device lost: forget presses without firing their releases
             self.reset()
-            return Intents(t, (), frozenset(), dict.fromkeys(AXIS_INTENTS, 0.0))
+            return Intents(t, (), frozenset(), ZERO_AXES.copy())
         held = _held_inputs(frame)
         actions: list[str] = []
         holds: set[str] = set()
@@ -107,12 +108,13 @@ class Mapper:
                         holds.add(b.action)
             actions.sort()  # map order, whatever the input order
 
-        axes = dict.fromkeys(AXIS_INTENTS, 0.0)
+        axes = ZERO_AXES.copy()
         values = frame.axes
-        for a in self.map.axes:
-            if a.input is not None:
-                v = values.get(a.input, 0.0) * a.scale
-            else:
-                v = self._value(a.positive, frame, held) - self._value(a.negative, frame, held)
-            axes[a.intent] = -1.0 if v < -1.0 else 1.0 if v > 1.0 else v
-        return Intents(t=t, actions=tuple(a for _, a in actions), holds=frozenset(holds), axes=axes)
+        for intent, inp, scale, pos, pos_axis, neg, neg_axis in self._axis_rules:
+            if inp is not None:
+                v = values.get(inp, 0.0) * scale
+            else:  # a pair: an axis reads its value, a button 1 when held
+                v = ((values.get(pos, 0.0) if pos_axis else 1.0 if pos in held else 0.0)
+                     - (values.get(neg, 0.0) if neg_axis else 1.0 if neg in held else 0.0))
+            axes[intent] = -1.0 if v < -1.0 else 1.0 if v > 1.0 else v
+        return Intents(t, tuple([a for _, a in actions]), frozenset(holds), axes)
