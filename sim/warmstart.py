@@ -19,6 +19,11 @@ disturbances. The actor is cloned from it with DAgger (the cloned policy
 drives, the controller labels the states it visits), then PPO trains that
 actor with the paper's rewards exactly as before: the warm start only
 chooses where the optimisation begins.
+
+Walking needs one thing more: on one foot the stance knee carries more than
+twice its standing load and the stance hip roll 12 N m where standing needs
+none, so its controller takes the exact statics of each reference pose on its
+support feet as feed-forward (sim/statics.py).
 """
 
 from __future__ import annotations
@@ -101,8 +106,8 @@ class BalanceController:
     With the standing feed-forward and without disturbances, from the start of the motion,
     it completes every happy dance and 88 % of excited motions (64 randomised environments
     each), 22 % of tantrums and no jump; walking it survives for a second or two and
-    shuffles. Enough for a start. With the statics and WALKING_GAINS it steps (70 % single
-    support in place, 68 % at half the command ranges) and survives 2-4 s."""
+    shuffles. Enough for a start. With the statics and WALKING_GAINS it steps (65 % single
+    support in place, 67 % at half the command ranges) and survives 2-4 s."""
 
     def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains(),
                  statics: SupportStatics | None = None):
