@@ -14,10 +14,11 @@ curriculum_iterations: 1500
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/walking
 init_actor: policies/checkpoints/walking/warmstart.pt
 critic_warmup_iterations: 10
 critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
+extra_survival: 30.0
