@@ -119,6 +119,13 @@ def test_the_character_library_is_complete():
         kinds = {tr.target.kind for tr in lib.get(name).tracks}
         assert kinds == {"show"}, name
         assert lib.get(name).audio, name
+    # The background blinks: eye radius dips well below 1 at least twice per loop.
+    bg = lib.get("background")
+    radius = [_value(bg, "eye_radius", k / 100)[0] for k in range(int(bg.duration * 100))]
+    dips = sum(1 for a, b in zip(radius, radius[1:]) if a >= 0.5 > b)
+    assert dips >= 2
+    with pytest.raises(KeyError, match="available: angry"):
+        lib.get("moonwalk")
 
 
 def test_a_bare_yes_as_a_sound_says_to_quote_it(tmp_path):
@@ -135,13 +142,6 @@ def test_every_sound_a_shipped_clip_plays_is_shipped():
     lib = ClipLibrary.load(CLIPS_DIR)
     missing = {(name, m.sound) for name in lib.names() for m in lib.get(name).audio if m.sound not in sounds}
     assert not missing, f"clips play sounds that shows/sounds lacks: {sorted(missing)}"
-    # The background blinks: eye radius dips well below 1 at least twice per loop.
-    bg = lib.get("background")
-    radius = [_value(bg, "eye_radius", k / 100)[0] for k in range(int(bg.duration * 100))]
-    dips = sum(1 for a, b in zip(radius, radius[1:]) if a >= 0.5 > b)
-    assert dips >= 2
-    with pytest.raises(KeyError, match="available: angry"):
-        lib.get("moonwalk")
 
 
 def test_every_clip_stays_inside_the_show_ranges_when_sampled():
