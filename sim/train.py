@@ -34,7 +34,7 @@ import torch
 import yaml
 from tensordict import TensorDict
 
-from puppet.control.disturbance import ALL, SHORT_LARGE
+from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import make_task
 from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
@@ -80,6 +80,11 @@ class TrainConfig:
     # Survival reward on top of the paper's (sim.envs.env.EnvConfig.extra_survival says why);
     # 0 is the paper's formulation. A resumed run keeps its own unless the flag is given again.
     extra_survival: float = 30.0
+    # The small disturbance categories' wrenches times this once ramped in. Above 1 the policy
+    # trains on harder sustained pushes than the criterion's (the paper's table, 1.0): at 1.0
+    # standing met the 10-16 N sustained pushes that fell it too rarely to learn from them.
+    # A resumed run keeps its own unless the flag is given again.
+    small_disturbance_gain: float = 1.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -87,7 +92,8 @@ class TrainConfig:
 
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
-INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0}
+INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
+             "small_disturbance_gain": 1.0}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -260,14 +266,17 @@ class Trainer:
     def _ramp_disturbances(self) -> None:
         """The paper's linear ramp over curriculum_iterations, from the run's start; a category
         a run began later (the large push, for runs from before it could strike) ramps in over
-        as many iterations from its own start, on top."""
+        as many iterations from its own start, on top; the small categories times
+        small_disturbance_gain."""
         def ramp(start: int) -> float:
             return min(1.0, max(0, self.iteration - start) / max(1, self.cfg.curriculum_iterations))
 
         d = self.env.disturbances
         d.scale = ramp(0)
+        small = {c.name for c in SMALL}
         for name, start in self.disturbance_starts.items():
-            d.set_category_scale(name, ramp(start) if start > 0 else 1.0)
+            gain = self.cfg.small_disturbance_gain if name in small else 1.0
+            d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -468,6 +477,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--curriculum-iterations", type=int, default=None,
                    help=f"iterations over which the disturbances ramp in (fresh runs: "
                         f"{d.curriculum_iterations}, the paper's; resumed runs: the run's own)")
+    p.add_argument("--small-disturbance-gain", type=float, default=None,
+                   help=f"the small disturbances' wrenches times this once ramped in (fresh runs: "
+                        f"{d.small_disturbance_gain}, the paper's; resumed runs: the run's own)")
     a = p.parse_args(argv)
     # A resumed run keeps its own curriculum and symmetry unless the flag is given again.
     flags = {"fresh": a.fresh, "reset_critic": a.reset_critic,
@@ -476,6 +488,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         setattr(a, key, getattr(d, key))
     if a.curriculum_iterations < 1:
         p.error(f"--curriculum-iterations must be at least 1, got {a.curriculum_iterations}")
+    if not 0.0 <= a.small_disturbance_gain <= 3.0:
+        p.error(f"--small-disturbance-gain must be between 0 and 3, got {a.small_disturbance_gain}")
     del a.fresh, a.reset_critic
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

@@ -289,6 +289,31 @@ def test_deviation_termination_measures_tilt_and_ignores_heading():
     lenient.close()
 
 
+def test_the_small_disturbance_gain_scales_only_the_small_pushes_and_is_kept_on_resume(tmp_path):
+    from sim.train import Trainer, parse_args
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path), "--curriculum-iterations", "4"]
+    first = Trainer(parse_args(base + ["--iterations", "2", "--small-disturbance-gain", "1.5"])[0])
+    first.train()
+    d = first.env.disturbances
+    assert d.scale == 0.25  # the ramp at iteration 1 of 4
+    assert d.category_scale("short_small") == d.category_scale("long_small") == pytest.approx(0.25 * 1.5)
+    assert d.category_scale("short_large") == 0.25
+    cfg, flags = parse_args(base + ["--iterations", "3"])  # resumed without the flag: the run's own
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.small_disturbance_gain == 1.5
+    resumed.train()
+    assert resumed.env.disturbances.category_scale("long_small") == pytest.approx(0.5 * 1.5)
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    assert log[-1]["disturbance_category_scales"] == pytest.approx(
+        {"short_small": 0.75, "long_small": 0.75, "short_large": 0.5})
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--small-disturbance-gain", "-1"])
+    for t in (first, resumed):
+        t.env.close()
+
+
 def test_a_run_from_before_the_large_push_ramps_it_in_from_where_it_resumes(tmp_path):
     import torch
 
