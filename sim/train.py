@@ -34,7 +34,7 @@ import torch
 import yaml
 from tensordict import TensorDict
 
-from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL
+from puppet.control.disturbance import ALL, LONG_SMALL, SHORT_LARGE, SMALL
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import make_task
 from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
@@ -422,10 +422,10 @@ class Trainer:
                 logf.write(json.dumps(record) + "\n")
                 logf.flush()
                 log.info("it %d  samples %.2fM  %d steps/s  reward/step %.2f  ep_len %s  zero %.2f  "
-                         "cmd %.2f  dist %.2f (large push %.2f)  term/step %.1e  std %.3f  lr %.1e",
+                         "cmd %.2f  dist small %.2f large %.2f  term/step %.1e  std %.3f  lr %.1e",
                          self.iteration, self.samples / 1e6, record["steps_per_s"], sum(terms.values()),
                          record["episode_length"] and round(record["episode_length"]), zero_reward,
-                         self.command_scale, record["disturbance_scale"],
+                         self.command_scale, record["disturbance_category_scales"].get(LONG_SMALL.name, 0.0),
                          record["disturbance_category_scales"].get(SHORT_LARGE.name, 0.0),
                          terminations,
                          record["action_std"] or 0.0, record["learning_rate"])
