@@ -109,8 +109,10 @@ class BalanceController:
     shuffles. Enough for a start. With the statics and WALKING_GAINS it steps (65 % single
     support in place, 67 % at half the command ranges) and survives 2-4 s."""
 
-    def __init__(self, feedforward: np.ndarray, gains: ControllerGains = ControllerGains(),
+    def __init__(self, feedforward: np.ndarray | None, gains: ControllerGains = ControllerGains(),
                  statics: SupportStatics | None = None):
+        if (feedforward is None) == (statics is None):
+            raise ValueError("a BalanceController takes either the standing feed-forward or the support statics")
         self.feedforward = feedforward
         self.gains = gains
         self.statics = statics
@@ -148,10 +150,9 @@ def controller_for(task_name: str) -> BalanceController:
     """The warm-start controller of a task: walking steps on the support statics, every
     other task balances on the standing feed-forward (walking and the episodic motions
     start and end at the standing pose, and their supporting legs carry the same weight)."""
-    feedforward = gravity_feedforward(make_task("standing"))
     if task_name == "walking":
-        return BalanceController(feedforward, WALKING_GAINS, SupportStatics())
-    return BalanceController(feedforward)
+        return BalanceController(None, WALKING_GAINS, SupportStatics())
+    return BalanceController(gravity_feedforward(make_task("standing")))
 
 
 def collect(env, controller: BalanceController, policy=None, steps: int = 150,
@@ -223,7 +224,8 @@ def warm_start(task_name: str = "standing", *, num_envs: int = 256, rounds: int 
     torch.manual_seed(seed)
     task = make_task(task_name)
     controller = controller_for(task_name)
-    log.info("gravity feed-forward (rad): %s", np.round(controller.feedforward, 3).tolist())
+    if controller.feedforward is not None:
+        log.info("gravity feed-forward (rad): %s", np.round(controller.feedforward, 3).tolist())
     env = PuppetEnv(task, EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads))
     env.command_scale = command_scale
     if env.disturbances:
