@@ -19,3 +19,6 @@ checkpoint_dir: policies/checkpoints/excited
 init_actor: ''
 critic_warmup_iterations: 0
 critic_min_learning_rate: 0.0001
+symmetry: false
+mirror_loss_coeff: 100.0
+extra_survival: 30.0
