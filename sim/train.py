@@ -263,6 +263,14 @@ class Trainer:
         self.disturbance_starts = {c.name: saved_starts.get(c.name, self.iteration) for c in ALL}
         return True
 
+    def set_action_std(self, std: float) -> None:
+        """Set the actor's action noise (every joint) to ``std``. With the paper's entropy
+        weight of 0 the noise only shrinks; once it is small, a mean step that keeps the KL at
+        its target is tiny and the adaptive rate sits at its floor. Raising it lets the rate,
+        and so the policy, move again."""
+        with torch.no_grad():
+            self.alg.actor.distribution.std_param.fill_(std)
+
     def _ramp_disturbances(self) -> None:
         """The paper's linear ramp over curriculum_iterations, from the run's start; a category
         a run began later (the large push, for runs from before it could strike) ramps in over
@@ -471,6 +479,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    dest="critic_warmup_iterations", help="iterations at the start that train the critic only")
     p.add_argument("--reset-critic", action="store_true",
                    help="resume the actor only: fresh critic and optimiser (after a reward change)")
+    p.add_argument("--action-std", type=float, default=None,
+                   help="resumed runs: set the actor's action noise to this standard deviation once")
     p.add_argument("--extra-survival", type=float, default=None,
                    help=f"survival reward added to the paper's 20 (fresh runs: {d.extra_survival}; "
                         f"0: the paper's; resumed runs: the run's own)")
@@ -482,7 +492,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         f"{d.small_disturbance_gain}, the paper's; resumed runs: the run's own)")
     a = p.parse_args(argv)
     # A resumed run keeps its own curriculum and symmetry unless the flag is given again.
-    flags = {"fresh": a.fresh, "reset_critic": a.reset_critic,
+    if a.action_std is not None and not a.action_std > 0.0:
+        p.error(f"--action-std must be positive, got {a.action_std}")
+    flags = {"fresh": a.fresh, "reset_critic": a.reset_critic, "action_std": a.action_std,
              "inherit": tuple(k for k in INHERITED if getattr(a, k) is None)}
     for key in flags["inherit"]:
         setattr(a, key, getattr(d, key))
@@ -490,7 +502,7 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--curriculum-iterations must be at least 1, got {a.curriculum_iterations}")
     if not 0.0 <= a.small_disturbance_gain <= 3.0:
         p.error(f"--small-disturbance-gain must be between 0 and 3, got {a.small_disturbance_gain}")
-    del a.fresh, a.reset_critic
+    del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags
 
@@ -502,6 +514,13 @@ def main(argv=None) -> None:
     if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"], inherit=flags["inherit"]):
         log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
                  trainer.samples / 1e6)
+        if flags["action_std"] is not None:
+            trainer.set_action_std(flags["action_std"])
+            log.info("action noise set to a standard deviation of %g", flags["action_std"])
+    elif flags["action_std"] is not None:
+        trainer.env.close()
+        raise SystemExit(f"--action-std sets a resumed run's noise, and {trainer.checkpoint_path} is not "
+                         "resumed; a fresh run takes --init-std")
     elif cfg.init_actor:
         trainer.init_actor(cfg.init_actor)
         log.info("actor warm-started from %s", cfg.init_actor)

@@ -314,6 +314,21 @@ def test_the_small_disturbance_gain_scales_only_the_small_pushes_and_is_kept_on_
         t.env.close()
 
 
+def test_action_std_raises_a_resumed_runs_noise_and_is_refused_for_a_fresh_one(tmp_path):
+    from sim.train import main
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path), "--init-std", "0.05"]
+    with pytest.raises(SystemExit, match="not resumed"):
+        main(base + ["--iterations", "1", "--action-std", "0.2"])
+    assert not (tmp_path / "checkpoint.pt").exists()
+    main(base + ["--iterations", "1"])
+    main(base + ["--iterations", "2", "--action-std", "0.2"])
+    log = [json.loads(line) for line in (tmp_path / "log.jsonl").read_text().splitlines()]
+    assert log[0]["action_std"] == pytest.approx(0.05, abs=0.01)
+    assert log[1]["action_std"] == pytest.approx(0.2, abs=0.02)  # one update on from 0.2
+
+
 def test_a_run_from_before_the_large_push_ramps_it_in_from_where_it_resumes(tmp_path):
     import torch
 
