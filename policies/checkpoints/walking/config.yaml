@@ -14,7 +14,7 @@ curriculum_iterations: 1500
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 2
+num_threads: 1
 checkpoint_dir: policies/checkpoints/walking
 init_actor: policies/checkpoints/walking/warmstart.pt
 critic_warmup_iterations: 10
