@@ -32,6 +32,9 @@ from test_policy import make_policy
 
 SECRET = "fault-process-secret-000777"
 
+# This process sends in real time (see conftest.no_gc_pauses).
+pytestmark = pytest.mark.usefixtures("no_gc_pauses")
+
 SHOW = """format: puppet-show/1
 name: hold
 mapping: steamdeck

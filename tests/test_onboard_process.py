@@ -20,6 +20,9 @@ from support import wait_for
 
 SECRET = "onboard-process-secret-0042"
 
+# This process sends in real time (see conftest.no_gc_pauses).
+pytestmark = pytest.mark.usefixtures("no_gc_pauses")
+
 
 
 
@@ -47,6 +50,7 @@ class Onboard:
     def stop(self) -> str:
         self.proc.terminate()
         _, err = self.proc.communicate(timeout=20)
+        print(err)  # pytest shows the onboard process's log beside a failure
         return err
 
 

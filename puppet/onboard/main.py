@@ -20,6 +20,7 @@ import sys
 import time
 
 from puppet.clock import RealClock, SimClock
+from puppet.realtime import freeze_startup_heap
 from puppet.transport.keys import DEFAULT_ROBOT
 
 log = logging.getLogger(__name__)
@@ -91,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
     loop = OnboardLoop(twin, library, port, clock, audio=audio, config=config, feet=FeetKinematics())
     log.info("onboard %s: listening on %s, policies %s, %s clock", args.robot, args.listen,
              ", ".join(library.modes) or "none", "simulated" if args.fast else "real-time")
+    freeze_startup_heap()
     if args.ready:
         print(json.dumps({"ready": True}), flush=True)
     # SIGTERM (service stop, a test's terminate) ends the loop like Ctrl-C: audio and

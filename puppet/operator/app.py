@@ -42,6 +42,7 @@ from puppet.operator.outbox import Outbox, Sent
 from puppet.operator.status import StatusModel, TelemetryMonitor, build_status, link_status, \
     reported_mode
 from puppet.operator.twin_view import TwinView
+from puppet.realtime import freeze_startup_heap
 from puppet.robot import POLICY_DT
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, open_session
 from puppet.transport.pairing import PairingError, load_secret, new_secret
@@ -309,6 +310,7 @@ class OperatorApp:
         """Tick at 50 Hz until the window closes, Escape, ``exit_after_s`` or Ctrl-C."""
         if self.cfg.with_twin is not True:
             self.probe_onboard()
+        freeze_startup_heap()
         # Ticks are stamped with their scheduled times, on the 50 Hz grid from the start, so
         # a recorded session replays tick for tick; a late tick skips whole periods.
         start = self.clock.now()

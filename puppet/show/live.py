@@ -20,6 +20,7 @@ from typing import Callable
 import numpy as np
 
 from puppet.clock import RealClock
+from puppet.realtime import freeze_startup_heap
 from puppet.show.model import Show
 from puppet.show.player import DT, PROGRESS_EVERY_S, IgnoredActions, ShowOperator, telemetry_record
 from puppet.show.report import ReportBuilder
@@ -70,6 +71,7 @@ def play_live(show: Show, *, robot: str = DEFAULT_ROBOT, endpoint: str | None = 
         to_onboard_mean: list[float] = []
         to_onboard_max: list[float] = []
         ticks = int(round(show.duration / DT)) + 1
+        freeze_startup_heap()
         clock = RealClock()
         overruns, next_progress = 0, PROGRESS_EVERY_S
         for k in range(ticks):
