@@ -89,6 +89,9 @@ class TrainConfig:
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
 
+    def checkpoint_path(self) -> Path:
+        return self.run_dir() / "checkpoint.pt"
+
 
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
@@ -218,7 +221,7 @@ class Trainer:
     # -- checkpoints ----------------------------------------------------------------------
     @property
     def checkpoint_path(self) -> Path:
-        return self.dir / "checkpoint.pt"
+        return self.cfg.checkpoint_path()
 
     def save(self) -> None:
         state = self.alg.save()
@@ -511,17 +514,17 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
 def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     cfg, flags = parse_args(argv)
+    resumes = not flags["fresh"] and cfg.checkpoint_path().is_file()
+    if flags["action_std"] is not None and not resumes:  # refused before the environment is built
+        raise SystemExit(f"--action-std sets a resumed run's noise, and {cfg.checkpoint_path()} is not "
+                         "resumed; a fresh run takes --init-std")
     trainer = Trainer(cfg)
-    if not flags["fresh"] and trainer.load(reset_critic=flags["reset_critic"], inherit=flags["inherit"]):
+    if resumes and trainer.load(reset_critic=flags["reset_critic"], inherit=flags["inherit"]):
         log.info("resumed %s at iteration %d (%.1fM samples)", trainer.checkpoint_path, trainer.iteration,
                  trainer.samples / 1e6)
         if flags["action_std"] is not None:
             trainer.set_action_std(flags["action_std"])
             log.info("action noise set to a standard deviation of %g", flags["action_std"])
-    elif flags["action_std"] is not None:
-        trainer.env.close()
-        raise SystemExit(f"--action-std sets a resumed run's noise, and {trainer.checkpoint_path} is not "
-                         "resumed; a fresh run takes --init-std")
     elif cfg.init_actor:
         trainer.init_actor(cfg.init_actor)
         log.info("actor warm-started from %s", cfg.init_actor)

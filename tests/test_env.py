@@ -314,13 +314,18 @@ def test_the_small_disturbance_gain_scales_only_the_small_pushes_and_is_kept_on_
         t.env.close()
 
 
-def test_action_std_raises_a_resumed_runs_noise_and_is_refused_for_a_fresh_one(tmp_path):
+def test_action_std_raises_a_resumed_runs_noise_and_is_refused_for_a_fresh_one(tmp_path, monkeypatch):
+    import sim.train
     from sim.train import main
 
     base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
             "--checkpoint-dir", str(tmp_path), "--init-std", "0.05"]
-    with pytest.raises(SystemExit, match="not resumed"):
-        main(base + ["--iterations", "1", "--action-std", "0.2"])
+    with monkeypatch.context() as m:  # refused before a trainer (and its environment) is built
+        m.setattr(sim.train, "Trainer", lambda cfg: pytest.fail("built a trainer to refuse"))
+        with pytest.raises(SystemExit, match="not resumed"):
+            main(base + ["--iterations", "1", "--action-std", "0.2"])
+        with pytest.raises(SystemExit, match="not resumed"):
+            main(base + ["--iterations", "1", "--action-std", "0.2", "--fresh"])
     assert not (tmp_path / "checkpoint.pt").exists()
     main(base + ["--iterations", "1"])
     main(base + ["--iterations", "2", "--action-std", "0.2"])
