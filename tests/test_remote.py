@@ -22,6 +22,10 @@ from puppet.transport import KeySpace, SessionConfig, open_session
 from support import free_port, wait_for
 
 SECRET = "remote-test-secret-0123456789"
+
+# This process sends and ticks in real time (see conftest.no_gc_pauses).
+pytestmark = pytest.mark.usefixtures("no_gc_pauses")
+
 ROBOT = "remote-test"
 
 
