@@ -254,6 +254,6 @@ def test_the_committed_preliminary_policies_load_for_this_robot():
     to the robot that invalidates them fails here, not in a user's show."""
     folder = Path(__file__).resolve().parents[1] / "policies" / "preliminary"
     library = PolicyLibrary.load(folder)
-    assert {"stand", "episodic:happy_dance", "episodic:excited", "episodic:tantrum", "episodic:jump"} <= set(
-        library.modes)
+    assert {"stand", "walk", "episodic:happy_dance", "episodic:excited", "episodic:tantrum",
+            "episodic:jump"} <= set(library.modes)
     assert not library.refused
