@@ -13,7 +13,9 @@ the collector decided on a full collection.
 from __future__ import annotations
 
 import argparse
+import gc
 import json
+import logging
 import subprocess
 import sys
 import time
@@ -24,8 +26,6 @@ POLICIES = ROOT / "policies" / "preliminary"
 
 
 def _collection_ms(repeats: int = 5) -> float:
-    import gc
-
     best = float("inf")
     for _ in range(repeats):
         start = time.perf_counter()
@@ -36,9 +36,6 @@ def _collection_ms(repeats: int = 5) -> float:
 
 def probe() -> dict:
     """In this interpreter: build the onboard heap, time full collections unfrozen and frozen."""
-    import gc
-    import logging
-
     logging.disable(logging.WARNING)  # the library names the modes it lacks; not news here
     from puppet.clock import SimClock
     from puppet.control.feet import FeetKinematics

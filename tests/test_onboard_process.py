@@ -24,8 +24,6 @@ SECRET = "onboard-process-secret-0042"
 pytestmark = pytest.mark.usefixtures("no_gc_pauses")
 
 
-
-
 @pytest.fixture(scope="module")
 def policies(tmp_path_factory):
     d = tmp_path_factory.mktemp("process_policies")
