@@ -10,8 +10,8 @@ def freeze_startup_heap() -> None:
 
     Call it when a real-time process has built its models, policies and libraries, just
     before its loop starts. A full collection scans every tracked object; over the onboard
-    process's startup heap that takes about 20 ms on a 2-core machine, a whole 50 Hz
-    period. Frozen, those objects are skipped, and collections scan only what the loop has
+    process's startup heap that took 11-38 ms on a 2-core machine, up to two 50 Hz
+    periods. Frozen, those objects are skipped, and collections scan only what the loop has
     allocated since."""
     gc.collect()
     gc.freeze()
