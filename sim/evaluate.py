@@ -185,10 +185,17 @@ def _reference(task: str):
     walking = WalkingReference() if task == "walking" else None
     motion = EpisodicMotion.load(task) if task not in ("standing", "walking") else None
 
+    # The standing pose is a function of the command alone (the path frame places the torso,
+    # not the joints), and a command is held for seconds once its sweep ends: solve it once
+    # per command. The solve is most of a standing trial's tracking cost.
+    @functools.lru_cache(maxsize=1)
+    def standing_pose(command: bytes) -> np.ndarray:
+        return standing.evaluate(np.zeros((1, 3)), np.frombuffer(command)[None]).q[0]
+
     def expected(sw):
         frame = sw.path_frame[None]
         if sw.mode == "stand":
-            return standing.evaluate(frame, sw.stand_command[None]).q[0]
+            return standing_pose(np.asarray(sw.stand_command, dtype=float).tobytes())
         if sw.mode == "walk" and walking is not None:
             return walking.evaluate(frame, np.array([sw.phase]), sw.walk_command[None])[0].q[0]
         if is_episodic(sw.mode) and motion is not None:

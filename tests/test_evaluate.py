@@ -33,6 +33,23 @@ def test_the_control_run_without_disturbances_says_so(tmp_path):
     assert seen and all(d is None for d in seen)
 
 
+def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale():
+    from types import SimpleNamespace
+
+    from puppet.control.commands import StandCommand
+    from sim.evaluate import _reference
+    from sim.reference.standing import StandingReference
+
+    rng = np.random.default_rng(3)
+    expected, direct = _reference("standing"), StandingReference()
+    commands = [rng.uniform(StandCommand.lower(), StandCommand.upper()) for _ in range(3)]
+    for command in (commands[0], commands[0], commands[1], commands[2], commands[0]):
+        frame = rng.uniform(-2.0, 2.0, 3)  # the path frame moves on; the joints must not care
+        sw = SimpleNamespace(mode="stand", path_frame=frame, stand_command=command.copy())
+        np.testing.assert_allclose(expected(sw), direct.evaluate(frame[None], command[None]).q[0],
+                                   atol=1e-12)
+
+
 def test_results_table_lists_each_policy_beside_the_paper():
     table = markdown({"standing": {"trials": 5, "completed": 0.4, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None}})
