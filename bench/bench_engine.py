@@ -40,12 +40,11 @@ def scenario(engine: AnimationEngine, mode: str, axes: dict[str, float], trigger
     return costs[batch:], batches[1:]  # skip warm-up
 
 
-CASES = (
+STICKS = {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}
+CASES = (  # name, mode, axes, paddle triggered every 150 ticks
     ("stand, idle (background only)", "stand", {}, None),
-    ("stand, sticks + triggered clips", "stand",
-     {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}, "paddle1"),
-    ("walk, sticks + triggered clips", "walk",
-     {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}, "paddle2"),
+    ("stand, sticks + triggered clips", "stand", STICKS, "paddle1"),
+    ("walk, sticks + triggered clips", "walk", STICKS, "paddle2"),
 )
 
 
@@ -69,14 +68,8 @@ def main() -> None:
     parser.add_argument("--ticks", type=int, default=5000)
     args = parser.parse_args()
     engine = AnimationEngine(load_mapping("steamdeck"), ClipLibrary.load())
-    sticks = {"leftx": 0.4, "lefty": 0.6, "rightx": -0.8, "righty": 0.3, "lefttrigger": 0.2}
-    cases = [
-        ("stand, idle (background only)", "stand", {}, None),
-        ("stand, sticks + triggered clips", "stand", sticks, "paddle1"),
-        ("walk, sticks + triggered clips", "walk", sticks, "paddle2"),
-    ]
     print(f"engine tick cost over {args.ticks} ticks (us): median / mean / p99 / best 50-tick mean")
-    for name, mode, axes, trigger in cases:
+    for name, mode, axes, trigger in CASES:
         costs, batches = scenario(engine, mode, axes, trigger, args.ticks)
         us = sorted(c * 1e6 for c in costs)
         p99 = us[int(0.99 * (len(us) - 1))]
