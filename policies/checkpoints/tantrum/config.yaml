@@ -21,3 +21,5 @@ critic_warmup_iterations: 10
 critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
+extra_survival: 30.0
+small_disturbance_gain: 1.0
