@@ -33,7 +33,7 @@ def test_the_control_run_without_disturbances_says_so(tmp_path):
     assert seen and all(d is None for d in seen)
 
 
-def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale():
+def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale(monkeypatch):
     from types import SimpleNamespace
 
     from puppet.control.commands import StandCommand
@@ -41,13 +41,22 @@ def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale(
     from sim.reference.standing import StandingReference
 
     rng = np.random.default_rng(3)
-    expected, direct = _reference("standing"), StandingReference()
+    direct = StandingReference()
     commands = [rng.uniform(StandCommand.lower(), StandCommand.upper()) for _ in range(3)]
-    for command in (commands[0], commands[0], commands[1], commands[2], commands[0]):
-        frame = rng.uniform(-2.0, 2.0, 3)  # the path frame moves on; the joints must not care
+    sequence = [commands[k] for k in (0, 0, 1, 2, 0)]
+    frames = rng.uniform(-2.0, 2.0, (len(sequence), 3))  # the path frame moves on; the joints must not care
+    fresh = [direct.evaluate(f[None], c[None]).q[0] for f, c in zip(frames, sequence)]
+
+    solves = []
+    solve = StandingReference.evaluate
+    monkeypatch.setattr(StandingReference, "evaluate",
+                        lambda self, *a, **kw: solves.append(1) or solve(self, *a, **kw))
+    expected = _reference("standing")
+    solves.clear()  # building the reference solves the nominal pose once
+    for frame, command, pose in zip(frames, sequence, fresh):
         sw = SimpleNamespace(mode="stand", path_frame=frame, stand_command=command.copy())
-        np.testing.assert_allclose(expected(sw), direct.evaluate(frame[None], command[None]).q[0],
-                                   atol=1e-12)
+        np.testing.assert_allclose(expected(sw), pose, atol=1e-12)
+    assert len(solves) == 4  # the repeated command is not solved again; a new one always is
 
 
 def test_results_table_lists_each_policy_beside_the_paper():
