@@ -22,14 +22,14 @@ def test_fast_path_equals_the_vectorised_controller():
             target = target + 3.0
         ref.set_target(target[None])
         fast.set_target(target[None])
-        for _ in range(SUBSTEPS + (tick % 3 == 0)):  # also a late tick (hold beyond 1)
+        for substep in range(SUBSTEPS + (tick % 3 == 0)):  # also a late tick (hold beyond 1)
             a = ref.setpoint(q[None])
             b = fast.setpoint(q)
             np.testing.assert_allclose(b, a, rtol=0, atol=1e-12)
             q = q + 0.3 * (a[0] - q) + rng.normal(0, 1e-3, q.shape)
-        if tick == 100:
-            ref.reset(q[None])
-            fast.reset(q[None])
+            if (tick, substep) in ((100, SUBSTEPS - 1), (150, 4)):  # after a period, within one
+                ref.reset(q[None])
+                fast.reset(q[None])
     np.testing.assert_allclose(fast.filter.z1, ref.filter.z1, rtol=0, atol=1e-12)
     np.testing.assert_allclose(fast.filter.z2, ref.filter.z2, rtol=0, atol=1e-12)
 

@@ -57,7 +57,8 @@ def project(frame: np.ndarray, torso_xy: np.ndarray, torso_yaw: np.ndarray,
     dist = np.linalg.norm(offset, axis=1, keepdims=True)
     scale = np.minimum(1.0, max_distance / np.maximum(dist, 1e-12))
     out[:, :2] = torso_xy + offset * scale
-    out[:, 2] = wrap_angle(torso_yaw + np.clip(wrap_angle(frame[:, 2] - torso_yaw), -max_yaw, max_yaw))
+    yaw_offset = np.minimum(np.maximum(wrap_angle(frame[:, 2] - torso_yaw), -max_yaw), max_yaw)
+    out[:, 2] = wrap_angle(torso_yaw + yaw_offset)
     return out
 
 

@@ -42,7 +42,7 @@ class SingleLowLevel(LowLevelController):
     def __init__(self, max_deviation: np.ndarray | None = None, **kw):
         super().__init__(1, max_deviation, **kw)
         self._map = period_map(self.filter.b, self.filter.a).reshape(3 * SUBSTEPS, 4)
-        self._period = np.zeros((3, SUBSTEPS, self.robot.num_joints))
+        self._period = np.zeros((3, SUBSTEPS, 1, self.robot.num_joints))
 
     def setpoint(self, q_measured: np.ndarray) -> np.ndarray:
         k = int(self.substep[0])
@@ -50,12 +50,12 @@ class SingleLowLevel(LowLevelController):
         f = self.filter
         if k == 0:
             start = np.concatenate([f.z1, f.z2, self.previous, self.current])
-            self._period = (self._map @ start).reshape(3, SUBSTEPS, -1)
+            self._period = (self._map @ start).reshape(3, SUBSTEPS, 1, -1)
         if k < SUBSTEPS:
-            y = self._period[0, k]
-            f.z1, f.z2 = self._period[1, k:k + 1].copy(), self._period[2, k:k + 1].copy()
+            # Views, not copies: each period is a new array, and a filter reset (which writes
+            # into the state) restarts the period, so these rows are not read again.
+            y, f.z1, f.z2 = self._period[:, k]
         else:  # a late tick: the hold stays at the current target
-            y = f(self.current)[0]
-        q = np.asarray(q_measured, dtype=float).reshape(-1)
+            y = f(self.current)
         m = self.max_deviation
-        return np.minimum(np.maximum(y, q - m), q + m)[None]
+        return np.minimum(np.maximum(y, q_measured - m), q_measured + m)

@@ -53,7 +53,8 @@ def clamp_command(policy: Policy, command: np.ndarray) -> np.ndarray:
     """Clamp to the ranges the policy was trained on; a non-finite value becomes the default."""
     lo, hi, default = policy.metadata.command_bounds()
     command = np.asarray(command, dtype=float)
-    return np.where(np.isfinite(command), np.clip(command, lo, hi), default)
+    # minimum/maximum: np.clip's wrapper costs more than the maths on one command row.
+    return np.where(np.isfinite(command), np.minimum(np.maximum(command, lo), hi), default)
 
 
 class Switcher:

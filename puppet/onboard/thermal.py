@@ -93,5 +93,5 @@ class Battery:
 
 def drive_power(tau: np.ndarray, qdot: np.ndarray, thermal: MotorThermal) -> float:
     """Electrical power (W) of the drives: positive mechanical power plus copper losses."""
-    mech = np.clip(np.asarray(tau) * np.asarray(qdot), 0.0, None).sum()
+    mech = np.maximum(np.asarray(tau) * np.asarray(qdot), 0.0).sum()
     return float(mech + thermal.copper_loss(tau).sum())

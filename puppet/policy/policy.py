@@ -105,9 +105,9 @@ class Policy:
         if obs.size != self.layout.size:
             raise ValueError(f"{self.path}: observation has {obs.size} values, "
                              f"the layout {self.layout.size}")
-        if not np.all(np.isfinite(obs)):
+        if not np.isfinite(obs).all():
             raise NonFiniteObservation(f"{self.path}: non-finite observation")
         a = self._run(obs)
-        if not np.all(np.isfinite(a)):
+        if not np.isfinite(a).all():
             raise NonFiniteAction(f"{self.path}: non-finite action {a}")
-        return np.clip(a, -self.action_clip, self.action_clip)
+        return np.minimum(np.maximum(a, -self.action_clip), self.action_clip)
