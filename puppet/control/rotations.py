@@ -12,18 +12,51 @@ from __future__ import annotations
 import numpy as np
 
 
+def _hamilton_table() -> np.ndarray:
+    """(16, 4): the Hamilton product is bilinear, a * b = (a outer b).flat @ table."""
+    t = np.zeros((4, 4, 4))
+    for i in range(4):
+        t[0, i, i] = t[i, 0, i] = 1.0  # the real unit
+    # Products of the imaginary units (1 = i, 2 = j, 3 = k): e_a e_b = sign e_c.
+    for (a, b), (c, sign) in {(1, 1): (0, -1), (2, 2): (0, -1), (3, 3): (0, -1),
+                              (1, 2): (3, 1), (2, 3): (1, 1), (3, 1): (2, 1),
+                              (2, 1): (3, -1), (3, 2): (1, -1), (1, 3): (2, -1)}.items():
+        t[a, b, c] = sign
+    return t.reshape(16, 4)
+
+
+def _rotation_table() -> np.ndarray:
+    """(16, 9): the rotation matrix of q is a quadratic form, |q|^2 R = (q outer q).flat @ table."""
+    w, x, y, z = range(4)
+    entries = {  # (row, column): {(i, j): coefficient of q_i q_j}
+        (0, 0): {(w, w): 1, (x, x): 1, (y, y): -1, (z, z): -1},
+        (1, 1): {(w, w): 1, (x, x): -1, (y, y): 1, (z, z): -1},
+        (2, 2): {(w, w): 1, (x, x): -1, (y, y): -1, (z, z): 1},
+        (0, 1): {(x, y): 2, (w, z): -2}, (1, 0): {(x, y): 2, (w, z): 2},
+        (0, 2): {(x, z): 2, (w, y): 2}, (2, 0): {(x, z): 2, (w, y): -2},
+        (1, 2): {(y, z): 2, (w, x): -2}, (2, 1): {(y, z): 2, (w, x): 2},
+    }
+    t = np.zeros((4, 4, 3, 3))
+    for (row, col), terms in entries.items():
+        for (i, j), c in terms.items():
+            t[i, j, row, col] = c
+    return t.reshape(16, 9)
+
+
+# One outer product and one matrix product each: these helpers run every tick on (1, 4)
+# arrays, where numpy's per-call overhead costs more than the maths, and on the training
+# batches, where the same two calls are as fast as component-wise code.
+_HAMILTON = _hamilton_table()
+_ROTATION = _rotation_table()
+
+
+def _outer_flat(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    outer = a[..., :, None] * b[..., None, :]
+    return outer.reshape(outer.shape[:-2] + (16,))
+
+
 def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    # Component views and one preallocated output: these helpers run every tick on (1, 4)
-    # arrays, where numpy's per-call overhead (moveaxis, stack) costs more than the maths.
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    aw, ax, ay, az = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
-    bw, bx, by, bz = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    out[..., 0] = aw * bw - ax * bx - ay * by - az * bz
-    out[..., 1] = aw * bx + ax * bw + ay * bz - az * by
-    out[..., 2] = aw * by - ax * bz + ay * bw + az * bx
-    out[..., 3] = aw * bz + ax * by - ay * bx + az * bw
-    return out
+    return _outer_flat(np.asarray(a, dtype=float), np.asarray(b, dtype=float)) @ _HAMILTON
 
 
 _CONJ = np.array([1.0, -1.0, -1.0, -1.0])
@@ -64,12 +97,12 @@ def yaw_of(q: np.ndarray) -> np.ndarray:
 
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Rotate vectors v (..., 3) by q."""
-    return np.einsum("...ij,...j->...i", quat_to_matrix(q), v)
+    return (quat_to_matrix(q) @ np.asarray(v, dtype=float)[..., None])[..., 0]
 
 
 def rotate_inverse(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Express world vectors v (..., 3) in q's frame."""
-    return np.einsum("...ji,...j->...i", quat_to_matrix(q), v)
+    return (np.swapaxes(quat_to_matrix(q), -1, -2) @ np.asarray(v, dtype=float)[..., None])[..., 0]
 
 
 def box_minus(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -137,21 +170,11 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
 
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    """(..., 3, 3) rotation matrices of the quaternions q (..., 4) (w, x, y, z); q is normalised."""
+    """(..., 3, 3) rotation matrices of the quaternions q (..., 4) (w, x, y, z), normalised here."""
     q = np.asarray(q, dtype=float)
-    q = q / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    R = np.empty(q.shape[:-1] + (3, 3))
-    R[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    R[..., 0, 1] = 2 * (x * y - w * z)
-    R[..., 0, 2] = 2 * (x * z + w * y)
-    R[..., 1, 0] = 2 * (x * y + w * z)
-    R[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    R[..., 1, 2] = 2 * (y * z - w * x)
-    R[..., 2, 0] = 2 * (x * z - w * y)
-    R[..., 2, 1] = 2 * (y * z + w * x)
-    R[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    flat = _outer_flat(q, q)
+    norm2 = flat[..., ::5].sum(axis=-1, keepdims=True)  # the diagonal: w^2 + x^2 + y^2 + z^2
+    return (flat @ _ROTATION / norm2).reshape(q.shape[:-1] + (3, 3))
 
 
 def rotation_log(R: np.ndarray) -> np.ndarray:
