@@ -14,7 +14,7 @@ curriculum_iterations: 200
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/tantrum
 init_actor: policies/checkpoints/tantrum/warmstart.pt
 critic_warmup_iterations: 10
