@@ -236,7 +236,7 @@ class OnboardLoop:
         self.lowlevel.set_target(target[None])
         backend, q = self.backend, self.state.q
         for _ in range(SUBSTEPS):
-            sp = self.lowlevel.setpoint(q[None])[0]
+            sp = self.lowlevel.setpoint(q)[0]
             backend.write_setpoints(sp, 1.0)
             backend.step()
             q = backend.read_joint_positions()
