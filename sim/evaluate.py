@@ -232,14 +232,23 @@ def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, distur
     return results
 
 
+def _failures(r: dict) -> str:
+    """When the trials that did not complete ended (s into the trial): median (range)."""
+    ends = sorted(p["seconds"] for p in r.get("per_seed", ()) if not p["completed"])
+    if not ends:
+        return "-"
+    return f"{np.median(ends):.1f} ({ends[0]:.1f}-{ends[-1]:.1f})"
+
+
 def markdown(results: dict, note: str = "") -> str:
-    lines = ["| policy | trials | completed | target | MAE [rad] | paper MAE [rad] | velocity error [m/s] |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+    lines = ["| policy | trials | completed | target | MAE [rad] | paper MAE [rad] | velocity error [m/s] "
+             "| failed trials end at [s], median (range) |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for task, r in results.items():
         paper = f"{r['paper_mae_rad']:.3f}" if r["paper_mae_rad"] is not None else "-"
         vel = f"{r['mean_velocity_error']:.3f}" if r["mean_velocity_error"] is not None else "-"
         lines.append(f"| {task} | {r['trials']} | {100 * r['completed']:.1f} % | {100 * r['target']:.0f} % | "
-                     f"{r['mae_rad']:.3f} | {paper} | {vel} |")
+                     f"{r['mae_rad']:.3f} | {paper} | {vel} | {_failures(r)} |")
     return "\n".join(lines) + ("\n\n" + note if note else "") + "\n"
 
 

@@ -62,7 +62,15 @@ def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale(
 def test_results_table_lists_each_policy_beside_the_paper():
     table = markdown({"standing": {"trials": 5, "completed": 0.4, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None}})
-    assert "| standing | 5 | 40.0 % | 99 % | 0.050 | 0.035 | - |" in table
+    assert "| standing | 5 | 40.0 % | 99 % | 0.050 | 0.035 | - | - |" in table
+
+
+def test_results_table_says_when_the_failed_trials_ended():
+    seeds = [{"seed": 0, "completed": True, "seconds": 6.0}, {"seed": 1, "completed": False, "seconds": 3.5},
+             {"seed": 2, "completed": False, "seconds": 2.0}, {"seed": 3, "completed": False, "seconds": 4.1}]
+    table = markdown({"jump": {"trials": 4, "completed": 0.25, "target": 0.95, "mae_rad": 0.05,
+                               "paper_mae_rad": 0.043, "mean_velocity_error": None, "per_seed": seeds}})
+    assert "| jump | 4 | 25.0 % | 95 % | 0.050 | 0.043 | - | 3.5 (2.0-4.1) |" in table
 
 
 # -- figures and push survival (sim.evaluate_figures) ---------------------------------------
