@@ -22,4 +22,4 @@ critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
-small_disturbance_gain: 2.5
+small_disturbance_gain: 2.0
