@@ -9,8 +9,7 @@ setpoint; each 600 Hz setpoint is then a row lookup and the clip around the
 measured position. The result equals the vectorised controller to rounding
 (tests/test_onboard_fastpath.py) at a fraction of the cost, which is most of
 the 50 Hz tick's without physics. State stays in the base class's (1, J)
-arrays, so ``reset`` and ``set_target`` are shared; the substep counter is a
-Python int beside it (a (1,) array costs a ufunc call per setpoint).
+arrays, so ``reset`` and ``set_target`` are shared.
 """
 
 from __future__ import annotations
@@ -44,19 +43,10 @@ class SingleLowLevel(LowLevelController):
         super().__init__(1, max_deviation, **kw)
         self._map = period_map(self.filter.b, self.filter.a).reshape(3 * SUBSTEPS, 4)
         self._period = np.zeros((3, SUBSTEPS, 1, self.robot.num_joints))
-        self._k = 0
-
-    def reset(self, target: np.ndarray, ids: np.ndarray | slice = slice(None)) -> None:
-        super().reset(target, ids)
-        self._k = 0
-
-    def set_target(self, target: np.ndarray) -> None:
-        super().set_target(target)
-        self._k = 0
 
     def setpoint(self, q_measured: np.ndarray) -> np.ndarray:
-        k = self._k
-        self._k = k + 1
+        k = int(self.substep[0])
+        self.substep[0] = k + 1  # item assignment: no ufunc call on the (1,) array
         f = self.filter
         if k == 0:
             start = np.concatenate([f.z1, f.z2, self.previous, self.current])
