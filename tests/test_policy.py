@@ -145,6 +145,16 @@ def test_phase_rate_table_follows_the_reference():
     assert timing.phase_rate.evaluate(grid)[0] == pytest.approx(ref.phase_rate(full)[0])
 
 
+def test_phase_rate_table_one_point_path_equals_the_batch_path():
+    table = gait_timing().phase_rate
+    rng = np.random.default_rng(1)
+    x = rng.uniform([-0.5, -0.6, -2.5], [0.9, 0.6, 2.5], (300, 3))  # beyond the grid too: clamped
+    x[:3] = [p[0] for p in table.points], [p[-1] for p in table.points], [p[1] for p in table.points]
+    batch = table.evaluate(x)
+    one = np.array([table.evaluate(row[None])[0] for row in x])
+    np.testing.assert_allclose(one, batch, rtol=0, atol=1e-12)
+
+
 def test_double_support_windows_are_inside_every_commands_windows():
     timing = gait_timing()
     ref = GaitReference()

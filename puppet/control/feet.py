@@ -27,6 +27,9 @@ class FeetKinematics:
         self.data = mujoco.MjData(self.model)
         self.index = ModelIndex.of(self.model, robot)
         self.data.qpos[:] = self.model.key("nominal").qpos
+        qpos = self.index.qpos  # a slice when consecutive (as in the robot's model): cheaper per tick
+        consecutive = np.array_equal(qpos, np.arange(qpos[0], qpos[0] + len(qpos)))
+        self._joint_qpos = slice(int(qpos[0]), int(qpos[0]) + len(qpos)) if consecutive else qpos
 
     def feet(self, torso_pos: np.ndarray, torso_quat: np.ndarray, q: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
@@ -37,13 +40,13 @@ class FeetKinematics:
         d = self.data
         d.qpos[0:3] = torso_pos
         d.qpos[3:7] = torso_quat
-        d.qpos[self.index.qpos] = q
+        d.qpos[self._joint_qpos] = q
         mujoco.mj_kinematics(self.model, d)
         feet = self.index.feet
         # The training sensors (framepos/framequat of objtype "body") report the body's
         # inertial frame: xipos and ximat, not the body frame.
         mat = d.ximat[feet]
-        return d.xipos[feet, :2].copy(), np.arctan2(mat[:, 3], mat[:, 0])
+        return d.xipos[feet, :2], np.arctan2(mat[:, 3], mat[:, 0])  # fancy indexing copies
 
     def frame(self, torso_pos: np.ndarray, torso_quat: np.ndarray, q: np.ndarray) -> np.ndarray:
         """The feet frame (3,) = (x, y, yaw) that the standing path frame converges to."""

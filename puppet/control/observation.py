@@ -54,7 +54,7 @@ class ObservationLayout:
             ("command", len(command.names()) if command else 0),
         ))
 
-    @property
+    @functools.cached_property
     def size(self) -> int:
         return sum(n for _, n in self.blocks)
 

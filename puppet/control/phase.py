@@ -14,6 +14,9 @@ import numpy as np
 
 HARMONICS = (1, 2)
 EPISODIC_BASES = 50
+# Built once: the features are computed every 50 Hz tick.
+_HARMONIC_RATES = 2 * np.pi * np.array(HARMONICS, dtype=float)  # rad per cycle
+_EPISODIC_CENTRES = np.linspace(0.0, 1.0, EPISODIC_BASES)
 
 
 def advance_periodic(phase: np.ndarray, rate: np.ndarray, dt: float) -> np.ndarray:
@@ -26,13 +29,13 @@ def advance_episodic(phase: np.ndarray, duration: float | np.ndarray, dt: float)
 
 def periodic_features(phase: np.ndarray) -> np.ndarray:
     """(N,) -> (N, 4): sin and cos of k 2 pi phase for k = 1, 2."""
-    angles = 2 * np.pi * np.asarray(phase)[:, None] * np.array(HARMONICS)
+    angles = np.asarray(phase)[:, None] * _HARMONIC_RATES
     return np.concatenate([np.sin(angles), np.cos(angles)], axis=1)
 
 
 def episodic_features(phase: np.ndarray, n: int = EPISODIC_BASES) -> np.ndarray:
     """(N,) -> (N, n): exp(-(phase - phase_i)^2 / (2 sigma^2)), phase_i evenly in [0, 1], sigma = 1/n."""
-    centres = np.linspace(0.0, 1.0, n)
+    centres = _EPISODIC_CENTRES if n == EPISODIC_BASES else np.linspace(0.0, 1.0, n)
     sigma = 1.0 / n
     return np.exp(-((np.asarray(phase)[:, None] - centres) ** 2) / (2 * sigma**2))
 
@@ -77,6 +80,8 @@ class PhaseRateTable:
         if not np.all(np.isfinite(self.values)) or np.any(self.values <= 0):
             raise ValueError("phase-rate table: every rate must be finite and > 0")
         self._lists = [p.tolist() for p in self.points]
+        self._flat = self.values.reshape(-1).tolist()  # row-major: index = sum(i_k * stride_k)
+        self._strides = [int(np.prod(shape[k + 1:])) for k in range(len(shape))]
 
     def evaluate(self, x: np.ndarray) -> np.ndarray:
         """Rates (N,) at the points ``x`` (N, len(axes)) given in the order of ``axes``."""
@@ -99,19 +104,22 @@ class PhaseRateTable:
 
     def _evaluate_one(self, x: list[float]) -> float:
         """One point in plain Python (the 50 Hz runtime case; numpy overhead dominates there)."""
-        cell, frac = [], []
-        for xk, p in zip(x, self._lists):
+        base, frac = 0, []
+        for xk, p, stride in zip(x, self._lists, self._strides):
             xk = min(max(xk, p[0]), p[-1])
             i = min(max(bisect.bisect_right(p, xk) - 1, 0), len(p) - 2)
-            cell.append(i)
+            base += i * stride
             frac.append((xk - p[i]) / (p[i + 1] - p[i]))
         out = 0.0
-        for corner in itertools.product((0, 1), repeat=len(cell)):
-            w = 1.0
-            for b, f in zip(corner, frac):
-                w *= f if b else 1.0 - f
+        for corner in itertools.product((0, 1), repeat=len(frac)):
+            w, index = 1.0, base
+            for b, f, stride in zip(corner, frac, self._strides):
+                if b:
+                    w, index = w * f, index + stride
+                else:
+                    w *= 1.0 - f
             if w:
-                out += w * float(self.values[tuple(i + b for i, b in zip(cell, corner))])
+                out += w * self._flat[index]
         return out
 
     @staticmethod

@@ -58,5 +58,6 @@ class SingleLowLevel(LowLevelController):
         else:  # a late tick: the hold stays at the current target
             y = f(self.current)
         m = self.max_deviation
-        out = np.maximum(y, q_measured - m)  # (1, J) for q_measured (J,) or (1, J)
-        return np.minimum(out, q_measured + m, out=out)
+        out = q_measured - m  # the clip's lower bound, then the setpoint, in place
+        np.maximum(y[0], out, out=out)  # (J,) rows: numpy's broadcasting path costs more
+        return np.minimum(out, q_measured + m, out=out).reshape(1, -1)

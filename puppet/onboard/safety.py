@@ -32,6 +32,7 @@ Times are the loop's clock (seconds); nothing here reads a clock.
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass
 from enum import Enum
 
@@ -74,9 +75,10 @@ class SafetyConfig:
 
 def tilt(quat: np.ndarray) -> float:
     """Angle (rad) between the torso's z axis and the world's vertical; quat wxyz."""
-    w, x, y, z = quat
+    w, x, y, z = np.asarray(quat, dtype=float).tolist()  # Python floats: one quaternion per tick
     zz = w * w - x * x - y * y + z * z  # R[2, 2] times |q|^2, right for any norm
-    return float(np.arccos(np.clip(zz / max(np.dot(quat, quat), 1e-12), -1.0, 1.0)))
+    norm2 = max(w * w + x * x + y * y + z * z, 1e-12)
+    return math.acos(min(max(zz / norm2, -1.0), 1.0))
 
 
 class Safety:

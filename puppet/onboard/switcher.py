@@ -22,6 +22,7 @@ orders them. Path frame and phase use the shared code in puppet.control.
 
 from __future__ import annotations
 
+import functools
 import logging
 
 import numpy as np
@@ -43,6 +44,12 @@ log = logging.getLogger(__name__)
 DT = POLICY_DT
 _WALK = WalkCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
+
+
+@functools.cache
+def _walk_indices(names: tuple[str, ...]) -> list[int]:
+    """Positions of the named fields in a WalkCommand array (the phase-rate table's axes)."""
+    return [_WALK.index(n) for n in names]
 
 
 class UnavailableMode(LookupError):
@@ -197,7 +204,7 @@ class Switcher:
             feet = self.feet.frame(state.torso_pos, state.torso_quat, state.q)[None]
         elif kind == "periodic":
             table = self.policy.metadata.walk.phase_rate
-            rate = table.evaluate(cmd[0, [_WALK.index(a) for a in table.axes]][None])
+            rate = table.evaluate(cmd[:, _walk_indices(table.axes)])
         else:
             duration = self.policy.metadata.duration
         frame, phase = pf.advance(kind, self.path_frame[None], np.array([self.phase]), cmd, dt,

@@ -7,6 +7,8 @@ policy period from the robot state; ``Telemetry.message`` builds the protocol's
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from puppet.onboard.backend import RobotState
@@ -24,7 +26,7 @@ class Telemetry:
     def update(self, state: RobotState, dt: float) -> None:
         """Advance the temperature and battery models by dt seconds at ``state``'s torques."""
         self.thermal.update(state.tau, dt)
-        self.battery.update(drive_power(state.tau, state.qdot, self.thermal), dt)
+        self.battery.update(drive_power(state.tau, state.qdot, self.thermal.copper_w), dt)
 
     def message(self, *, policy: str, phase: float | None, path_frame: np.ndarray,
                 state: RobotState, setpoints: np.ndarray, link: dict,
@@ -48,7 +50,7 @@ def _finite(d: dict) -> dict:
     for k, v in d.items():
         if isinstance(v, dict):
             out[k] = _finite(v)
-        elif isinstance(v, float) and not np.isfinite(v):
+        elif isinstance(v, float) and not math.isfinite(v):
             out[k] = None
         else:
             out[k] = v

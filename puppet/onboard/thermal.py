@@ -11,6 +11,7 @@ estimates for the actuator classes, not identified values.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +48,8 @@ class MotorThermal:
         self.capacity = np.array([p.capacity for p in params])
         self.ambient = ambient_c
         self.temperature = np.full(robot.num_joints, ambient_c)
+        self.copper_w = np.zeros(robot.num_joints)  # the last update's copper losses
+        self._decay_dt, self._decay = None, None
 
     def copper_loss(self, tau: np.ndarray) -> np.ndarray:
         """(J,) W for joint torques tau (J,) N m."""
@@ -54,10 +57,11 @@ class MotorThermal:
 
     def update(self, tau: np.ndarray, dt: float) -> np.ndarray:
         """Advance by dt seconds under torque tau; returns the temperatures (exact for constant tau)."""
-        p = self.copper_loss(tau)
+        self.copper_w = p = self.copper_loss(tau)
         steady = self.ambient + p * self.r_th
-        k = np.exp(-dt / (self.r_th * self.capacity))
-        self.temperature = steady + (self.temperature - steady) * k
+        if dt != self._decay_dt:  # the loop's dt is constant: one exp per run, not per tick
+            self._decay_dt, self._decay = dt, np.exp(-dt / (self.r_th * self.capacity))
+        self.temperature = steady + (self.temperature - steady) * self._decay
         return self.temperature
 
 
@@ -85,13 +89,14 @@ class Battery:
         ocv = self.open_circuit()
         # V = OCV - I R and P = V I: the smaller root of R I^2 - OCV I + P = 0.
         disc = max(ocv * ocv - 4 * self.resistance * power, 0.0)
-        self.current = (ocv - np.sqrt(disc)) / (2 * self.resistance)
+        self.current = (ocv - math.sqrt(disc)) / (2 * self.resistance)
         self.soc = max(0.0, self.soc - self.current * dt / self.capacity_c)
         self.voltage = float(ocv - self.current * self.resistance)
         return self.voltage
 
 
-def drive_power(tau: np.ndarray, qdot: np.ndarray, thermal: MotorThermal) -> float:
-    """Electrical power (W) of the drives: positive mechanical power plus copper losses."""
+def drive_power(tau: np.ndarray, qdot: np.ndarray, copper_w: np.ndarray) -> float:
+    """Electrical power (W) of the drives: positive mechanical power plus the copper losses
+    ``copper_w`` (J,) W (``MotorThermal.copper_w`` after its update at ``tau``)."""
     mech = np.maximum(np.asarray(tau) * np.asarray(qdot), 0.0).sum()
-    return float(mech + thermal.copper_loss(tau).sum())
+    return float(mech + copper_w.sum())

@@ -25,6 +25,7 @@ that does not match this robot, naming the file, the field and the reason.
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -256,10 +257,18 @@ class PolicyMetadata:
         return {"perpetual": "stand", "periodic": "walk"}.get(self.kind, episodic_mode(self.name))
 
     def command_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(lower, upper, default) of the trained command ranges; empty for episodic."""
-        if self.command is None:
-            return np.zeros(0), np.zeros(0), np.zeros(0)
-        return tuple(np.array(self.command[p], dtype=float) for p in ("lower", "upper", "default"))
+        """(lower, upper, default) of the trained command ranges, read-only; empty for episodic."""
+        return self._command_bounds
+
+    @functools.cached_property
+    def _command_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # Built once: the switcher clamps a command with these every 50 Hz tick.
+        parts = ("lower", "upper", "default")
+        bounds = tuple(np.zeros(0) if self.command is None else np.array(self.command[p], dtype=float)
+                       for p in parts)
+        for b in bounds:
+            b.flags.writeable = False
+        return bounds
 
 
 def phase_metadata(kind: str) -> dict:
