@@ -78,7 +78,7 @@ def to_path(frame: np.ndarray, world_xy: np.ndarray) -> np.ndarray:
     """World xy points (N, 2) in path coordinates."""
     dx, dy = world_xy[:, 0] - frame[:, 0], world_xy[:, 1] - frame[:, 1]
     c, s = np.cos(frame[:, 2]), np.sin(frame[:, 2])
-    out = np.empty_like(world_xy, dtype=float)
+    out = np.empty((dx.shape[0], 2))
     out[:, 0] = c * dx + s * dy
     out[:, 1] = c * dy - s * dx
     return out
