@@ -18,7 +18,11 @@ commanded in-process the way the operator would:
 - episodic <name>: 1 s standing, the motion, then 1 s standing again.
 
 A trial fails when the robot falls (torso or head on the ground, or the
-safety's tilt limit). Also measured: the mean absolute joint error against the
+safety's tilt limit). Each fall is recorded with its context: what ended the
+trial (ground contact or tilt), the mode and command of the moment, and the
+pushes that were on or had ended in the second before (category, body, force
+and torque, how long they were held); results.md sums them up under the
+table. Also measured: the mean absolute joint error against the
 reference (the paper's tracking table), and for walking the commanded versus
 measured path velocity. Writes results.json and results.md (the table).
 
@@ -48,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.modes import episodic_name, is_episodic
 from puppet.robot import POLICY_DT
 
@@ -69,6 +74,68 @@ class Trial:
     seconds: float
     mae: float
     velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
+    fall: dict | None = None  # the fall's context (see PushLog and _fall_context)
+
+
+class PushLog:
+    """The twin's pushes as the trial sees them, sampled after every tick.
+
+    Only reads the disturbance process (its draws stay untouched, so the trial does not
+    change). ``recent(t)`` lists the pushes on at ``t`` or ended within ``RECENT_S`` before.
+    """
+
+    RECENT_S = 1.0
+
+    def __init__(self, disturbances) -> None:
+        self.process = disturbances
+        slots = disturbances.slots if disturbances is not None else []
+        self.names = [(c.name, body) for c, body in slots]
+        self.pushes: list[dict | None] = [None] * len(slots)  # the latest push per slot
+
+    def sample(self, t: float) -> None:
+        if self.process is None:
+            return
+        active, wrench = self.process.active[0], self.process.wrench[0]
+        for i, on in enumerate(active):
+            push = self.pushes[i]
+            if on and (push is None or push["ended"] is not None):
+                category, body = self.names[i]
+                w = wrench[i] * self.process.category_scale(category)
+                self.pushes[i] = {"category": category, "body": body, "start": t, "ended": None,
+                                  "force_n": round(float(np.linalg.norm(w[:3])), 2),
+                                  "torque_nm": round(float(np.linalg.norm(w[3:])), 3),
+                                  "force_xyz": [round(float(f), 2) for f in w[:3]]}
+            elif not on and push is not None and push["ended"] is None:
+                push["ended"] = t
+
+    def recent(self, t: float) -> list[dict]:
+        out = []
+        for push in self.pushes:
+            if push is None or (push["ended"] is not None and t - push["ended"] > self.RECENT_S):
+                continue
+            end = t if push["ended"] is None else push["ended"]
+            out.append({"category": push["category"], "body": push["body"], "force_n": push["force_n"],
+                        "torque_nm": push["torque_nm"], "force_xyz": push["force_xyz"],
+                        "held_s": round(end - push["start"], 2), "on_at_fall": push["ended"] is None})
+        return out
+
+
+def _fall_context(loop, pushes: PushLog, t: float) -> dict:
+    """What ended the trial, the mode and command of the moment, and the pushes around it."""
+    from puppet.onboard.safety import tilt
+
+    sw, state = loop.switcher, loop.state
+    recent = pushes.recent(t)
+    on = [q["force_xyz"] for q in recent if q["on_at_fall"]]
+    command = sw.walk_command if sw.mode == "walk" else sw.stand_command
+    names = (WalkCommand if sw.mode == "walk" else StandCommand).names()
+    return {"t": round(t, 2), "mode": sw.mode,
+            "cause": "ground contact" if state.body_ground_contact else "tilt",
+            "tilt_rad": round(tilt(state.torso_quat), 3),
+            "command": {n: round(float(v), 3) for n, v in zip(names, command)},
+            "pushes": recent,
+            # World-frame horizontal force of the pushes still on: what the feet had to resist.
+            "net_force_xy_n": round(float(np.hypot(*np.sum(on, axis=0)[:2])) if on else 0.0, 2)}
 
 
 def _loop(policies: Path, seed: int, disturbances=None):
@@ -106,12 +173,12 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
     tick (sim.evaluate_figures). It must read ``loop.state``, never ``twin.read_state()``, which
     draws from the twin's seeded random stream and would change the trial.
     """
-    from puppet.control.commands import StandCommand, WalkCommand
     from puppet.control.rotations import quat_from_yaw, rotate_inverse
     from puppet.transport.messages import PolicyMsg
 
     rng = np.random.default_rng(seed)
     loop, port, twin = _loop(policies, seed, disturbances)
+    pushes = PushLog(twin.disturbances)
     errors: list[float] = []
     vel_errors: list[float] = []
     reference = _reference(task) if track else (lambda sw: None)
@@ -142,6 +209,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
         port.send(PolicyMsg(mode=mode, motion=motion, stand=stand, walk=walk))
         loop.tick()
         t += DT
+        pushes.sample(t)
         if observe is not None:
             observe(loop, twin, t)
         sw = loop.switcher
@@ -162,9 +230,10 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             vel_errors.append(float(np.linalg.norm(v_path - walk.to_array()[4:6])))
     survived = not _fallen(loop)
     completed = survived and (task in ("standing", "walking") or finished)
+    fall = None if survived else _fall_context(loop, pushes, t)
     loop.close()
     return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
-                 float(np.mean(vel_errors)) if vel_errors else None)
+                 float(np.mean(vel_errors)) if vel_errors else None, fall)
 
 
 def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
@@ -224,8 +293,8 @@ def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, distur
             "paper_mae_rad": PAPER_MAE.get(task), "mean_velocity_error": float(np.mean(vel)) if vel else None,
             "mean_seconds": float(np.mean([r.seconds for r in runs])), "wall_s": round(time.time() - start, 1),
             # Each seed's outcome, so that a failed trial can be rerun alone: run_trial(task, seed).
-            "per_seed": [{"seed": r.seed, "completed": r.completed, "seconds": round(r.seconds, 2)}
-                         for r in runs],
+            "per_seed": [{"seed": r.seed, "completed": r.completed, "seconds": round(r.seconds, 2),
+                          **({"fall": r.fall} if r.fall else {})} for r in runs],
         }
         log.info("%s: %d trials, completed %.1f %% (target %.0f %%), MAE %.3f rad, %.0f s wall",
                  task, trials, 100 * completed, 100 * target, mae, time.time() - start)
@@ -240,6 +309,25 @@ def _failures(r: dict) -> str:
     return f"{np.median(ends):.1f} ({ends[0]:.1f}-{ends[-1]:.1f})"
 
 
+def fall_summary(task: str, r: dict) -> str | None:
+    """One line on the falls of ``task``: causes, and which pushes were around them."""
+    falls = [p["fall"] for p in r.get("per_seed", ()) if p.get("fall")]
+    if not falls:
+        return None
+    causes = {c: sum(f["cause"] == c for f in falls) for c in ("ground contact", "tilt")}
+    by_slot: dict[str, list[float]] = {}
+    for f in falls:
+        for slot in dict.fromkeys(f"{q['body']} ({q['category']})" for q in f["pushes"]):
+            held = max(q["held_s"] for q in f["pushes"] if f"{q['body']} ({q['category']})" == slot)
+            by_slot.setdefault(slot, []).append(held)
+    slots = sorted(by_slot.items(), key=lambda kv: -len(kv[1]))
+    pushed = "; ".join(f"{slot} in {len(h)}, held {np.median(h):.1f} s median" for slot, h in slots)
+    none = sum(not f["pushes"] for f in falls)
+    return (f"- {task}: {len(falls)} falls ({causes['ground contact']} ground contact, {causes['tilt']} tilt). "
+            f"Pushes on at the fall or ended in the {PushLog.RECENT_S:.0f} s before: {pushed or 'none'}. "
+            f"Falls with no push around them: {none}.")
+
+
 def markdown(results: dict, note: str = "") -> str:
     lines = ["| policy | trials | completed | target | MAE [rad] | paper MAE [rad] | velocity error [m/s] "
              "| failed trials end at [s], median (range) |",
@@ -249,6 +337,9 @@ def markdown(results: dict, note: str = "") -> str:
         vel = f"{r['mean_velocity_error']:.3f}" if r["mean_velocity_error"] is not None else "-"
         lines.append(f"| {task} | {r['trials']} | {100 * r['completed']:.1f} % | {100 * r['target']:.0f} % | "
                      f"{r['mae_rad']:.3f} | {paper} | {vel} | {_failures(r)} |")
+    falls = [line for task, r in results.items() if (line := fall_summary(task, r))]
+    if falls:
+        lines += ["", "Falls (per_seed in results.json has each one's command and pushes):", *falls]
     return "\n".join(lines) + ("\n\n" + note if note else "") + "\n"
 
 

@@ -1,6 +1,7 @@
 """The evaluation harness runs trials through the onboard loop and detects falls."""
 
 import numpy as np
+import pytest
 
 from sim.evaluate import markdown, run_trial
 from test_policy import make_policy
@@ -12,6 +13,70 @@ def test_an_untrained_standing_policy_falls_and_the_trial_says_so(tmp_path):
     assert not trial.survived and not trial.completed
     assert 0.0 < trial.seconds < 10.0  # ended at the fall, not after the full 60 s
     assert np.isfinite(trial.mae) and trial.mae > 0.0
+
+
+def test_a_fall_is_recorded_with_its_cause_mode_command_and_pushes(tmp_path):
+    from puppet.control.commands import StandCommand
+
+    make_policy(tmp_path, "perpetual", seed=4)
+    trial = run_trial("standing", seed=0, policies=tmp_path, track=False)
+    fall = trial.fall
+    assert not trial.survived and fall is not None
+    assert fall["t"] == round(trial.seconds, 2) and fall["mode"] == "stand"
+    assert fall["cause"] in ("ground contact", "tilt") and fall["tilt_rad"] >= 0.0
+    assert list(fall["command"]) == list(StandCommand.names())
+    for push in fall["pushes"]:  # the small categories only: at most 5 N and 0.25 N m per axis
+        assert push["category"] in ("short_small", "long_small")
+        assert 0.0 <= push["force_n"] <= 5.0 * 3 ** 0.5 and 0.0 <= push["torque_nm"] <= 0.25 * 3 ** 0.5
+        assert push["held_s"] >= 0.0 and np.linalg.norm(push["force_xyz"]) == pytest.approx(push["force_n"], abs=0.02)
+    on = [q["force_xyz"][:2] for q in fall["pushes"] if q["on_at_fall"]]
+    assert fall["net_force_xy_n"] == pytest.approx(np.linalg.norm(np.sum(on, axis=0)) if on else 0.0, abs=0.05)
+    calm = run_trial("standing", seed=0, policies=tmp_path, track=False, seconds=0.2, disturbances=())
+    assert calm.survived and calm.fall is None
+
+
+def test_the_push_log_keeps_pushes_that_are_on_or_ended_within_a_second():
+    from puppet.control.disturbance import SMALL, DisturbanceProcess
+    from sim.evaluate import PushLog
+
+    process = DisturbanceProcess(1, SMALL, np.random.default_rng(0))
+    process.active[:] = False
+    log = PushLog(process)
+    slot = 4  # long_small on the torso
+    assert log.names[slot] == ("long_small", "torso")
+    log.sample(0.0)
+    assert log.recent(0.0) == []
+    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.2]
+    for t in (0.5, 1.0, 2.5):
+        log.sample(t)
+    on = log.recent(2.5)
+    assert on == [{"category": "long_small", "body": "torso", "force_n": 5.0, "torque_nm": 0.2,
+                   "force_xyz": [3.0, 4.0, 0.0], "held_s": 2.0, "on_at_fall": True}]
+    process.active[0, slot], process.wrench[0, slot] = False, 0.0
+    log.sample(3.0)
+    assert log.recent(3.5)[0]["held_s"] == 2.5 and not log.recent(3.5)[0]["on_at_fall"]
+    assert log.recent(4.5) == []  # ended more than a second before
+    process.set_category_scale("long_small", 0.5)  # a new push is logged at its effective size
+    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.0]
+    log.sample(5.0)
+    assert log.recent(5.0)[0]["force_n"] == 2.5 and log.recent(5.0)[0]["held_s"] == 0.0
+    assert PushLog(None).recent(1.0) == []
+
+
+def test_results_table_sums_up_the_falls():
+    push = {"category": "long_small", "body": "torso", "force_n": 4.0, "torque_nm": 0.1, "on_at_fall": True}
+    seeds = [{"seed": 0, "completed": True, "seconds": 60.0},
+             {"seed": 1, "completed": False, "seconds": 3.5,
+              "fall": {"cause": "ground contact", "pushes": [{**push, "held_s": 2.0}, {**push, "held_s": 4.0}]}},
+             {"seed": 2, "completed": False, "seconds": 9.0,
+              "fall": {"cause": "tilt", "pushes": [{**push, "held_s": 6.0},
+                                                   {**push, "body": "head", "held_s": 1.0}]}},
+             {"seed": 3, "completed": False, "seconds": 20.0, "fall": {"cause": "tilt", "pushes": []}}]
+    table = markdown({"standing": {"trials": 4, "completed": 0.25, "target": 0.99, "mae_rad": 0.05,
+                                   "paper_mae_rad": 0.035, "mean_velocity_error": None, "per_seed": seeds}})
+    assert ("- standing: 3 falls (1 ground contact, 2 tilt). Pushes on at the fall or ended in the 1 s "
+            "before: torso (long_small) in 2, held 5.0 s median; head (long_small) in 1, held 1.0 s median. "
+            "Falls with no push around them: 1.") in table
 
 
 def test_the_control_run_without_disturbances_says_so(tmp_path):
@@ -81,8 +146,6 @@ import csv
 import json
 import logging
 from dataclasses import replace
-
-import pytest
 
 from puppet.control.disturbance import SHORT_LARGE, SHORT_SMALL
 from puppet.policy.library import PolicyLibrary
