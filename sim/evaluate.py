@@ -19,7 +19,8 @@ commanded in-process the way the operator would:
 
 A trial fails when the robot falls (torso or head on the ground, or the
 safety's tilt limit). Each fall is recorded with its context: what ended the
-trial (ground contact or tilt), the mode and command of the moment, and the
+trial (ground contact or tilt), which way the torso leaned, the mode and
+command of the moment, and the
 pushes that were on or had ended in the second before (category, body, force
 and torque, how long they were held); results.md sums them up under the
 table. Also measured: the mean absolute joint error against the
@@ -121,21 +122,30 @@ class PushLog:
 
 
 def _fall_context(loop, pushes: PushLog, t: float) -> dict:
-    """What ended the trial, the mode and command of the moment, and the pushes around it."""
+    """What ended the trial, the mode and command of the moment, and the pushes around it.
+
+    ``lean_xy``: the torso's up axis, horizontal part, in path coordinates (x forward, y left):
+    the direction of the fall. ``net_force_xy_n``: the summed force of the pushes still on, in
+    path coordinates: what the feet had to resist.
+    """
+    from puppet.control.rotations import quat_from_yaw, rotate, rotate_inverse
     from puppet.onboard.safety import tilt
 
     sw, state = loop.switcher, loop.state
     recent = pushes.recent(t)
     on = [q["force_xyz"] for q in recent if q["on_at_fall"]]
+    path = quat_from_yaw(sw.path_frame[2])
+    lean = rotate_inverse(path, rotate(state.torso_quat, np.array([0.0, 0.0, 1.0])))[:2]
+    force = rotate_inverse(path, np.sum(on, axis=0))[:2] if on else np.zeros(2)
     command = sw.walk_command if sw.mode == "walk" else sw.stand_command
     names = (WalkCommand if sw.mode == "walk" else StandCommand).names()
     return {"t": round(t, 2), "mode": sw.mode,
             "cause": "ground contact" if state.body_ground_contact else "tilt",
             "tilt_rad": round(tilt(state.torso_quat), 3),
+            "lean_xy": [round(float(v), 3) for v in lean],
             "command": {n: round(float(v), 3) for n, v in zip(names, command)},
             "pushes": recent,
-            # World-frame horizontal force of the pushes still on: what the feet had to resist.
-            "net_force_xy_n": round(float(np.hypot(*np.sum(on, axis=0)[:2])) if on else 0.0, 2)}
+            "net_force_xy_n": [round(float(v), 2) for v in force]}
 
 
 def _loop(policies: Path, seed: int, disturbances=None):
@@ -309,6 +319,13 @@ def _failures(r: dict) -> str:
     return f"{np.median(ends):.1f} ({ends[0]:.1f}-{ends[-1]:.1f})"
 
 
+def _lean_direction(lean_xy: list[float]) -> str:
+    x, y = lean_xy
+    if abs(x) >= abs(y):
+        return "forward" if x > 0 else "backward"
+    return "left" if y > 0 else "right"
+
+
 def fall_summary(task: str, r: dict) -> str | None:
     """One line on the falls of ``task``: causes, and which pushes were around them."""
     falls = [p["fall"] for p in r.get("per_seed", ()) if p.get("fall")]
@@ -323,7 +340,10 @@ def fall_summary(task: str, r: dict) -> str | None:
     slots = sorted(by_slot.items(), key=lambda kv: -len(kv[1]))
     pushed = "; ".join(f"{slot} in {len(h)}, held {np.median(h):.1f} s median" for slot, h in slots)
     none = sum(not f["pushes"] for f in falls)
-    return (f"- {task}: {len(falls)} falls ({causes['ground contact']} ground contact, {causes['tilt']} tilt). "
+    leans = [_lean_direction(f["lean_xy"]) for f in falls if "lean_xy" in f]
+    lean = ", ".join(f"{d} {leans.count(d)}" for d in ("forward", "backward", "left", "right") if d in leans)
+    return (f"- {task}: {len(falls)} falls ({causes['ground contact']} ground contact, {causes['tilt']} tilt"
+            f"{'; leaning ' + lean if lean else ''}). "
             f"Pushes on at the fall or ended in the {PushLog.RECENT_S:.0f} s before: {pushed or 'none'}. "
             f"Falls with no push around them: {none}.")
 

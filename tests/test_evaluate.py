@@ -30,7 +30,9 @@ def test_a_fall_is_recorded_with_its_cause_mode_command_and_pushes(tmp_path):
         assert 0.0 <= push["force_n"] <= 5.0 * 3 ** 0.5 and 0.0 <= push["torque_nm"] <= 0.25 * 3 ** 0.5
         assert push["held_s"] >= 0.0 and np.linalg.norm(push["force_xyz"]) == pytest.approx(push["force_n"], abs=0.02)
     on = [q["force_xyz"][:2] for q in fall["pushes"] if q["on_at_fall"]]
-    assert fall["net_force_xy_n"] == pytest.approx(np.linalg.norm(np.sum(on, axis=0)) if on else 0.0, abs=0.05)
+    net = np.linalg.norm(np.sum(on, axis=0)) if on else 0.0  # the path frame turns it, keeps its size
+    assert np.linalg.norm(fall["net_force_xy_n"]) == pytest.approx(net, abs=0.05)
+    assert np.linalg.norm(fall["lean_xy"]) == pytest.approx(np.sin(fall["tilt_rad"]), abs=2e-3)
     calm = run_trial("standing", seed=0, policies=tmp_path, track=False, seconds=0.2, disturbances=())
     assert calm.survived and calm.fall is None
 
@@ -67,14 +69,16 @@ def test_results_table_sums_up_the_falls():
     push = {"category": "long_small", "body": "torso", "force_n": 4.0, "torque_nm": 0.1, "on_at_fall": True}
     seeds = [{"seed": 0, "completed": True, "seconds": 60.0},
              {"seed": 1, "completed": False, "seconds": 3.5,
-              "fall": {"cause": "ground contact", "pushes": [{**push, "held_s": 2.0}, {**push, "held_s": 4.0}]}},
+              "fall": {"cause": "ground contact", "lean_xy": [-0.6, 0.2],
+                       "pushes": [{**push, "held_s": 2.0}, {**push, "held_s": 4.0}]}},
              {"seed": 2, "completed": False, "seconds": 9.0,
-              "fall": {"cause": "tilt", "pushes": [{**push, "held_s": 6.0},
+              "fall": {"cause": "tilt", "lean_xy": [0.1, -0.7], "pushes": [{**push, "held_s": 6.0},
                                                    {**push, "body": "head", "held_s": 1.0}]}},
-             {"seed": 3, "completed": False, "seconds": 20.0, "fall": {"cause": "tilt", "pushes": []}}]
+             {"seed": 3, "completed": False, "seconds": 20.0,
+              "fall": {"cause": "tilt", "lean_xy": [-0.7, -0.1], "pushes": []}}]
     table = markdown({"standing": {"trials": 4, "completed": 0.25, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None, "per_seed": seeds}})
-    assert ("- standing: 3 falls (1 ground contact, 2 tilt). Pushes on at the fall or ended in the 1 s "
+    assert ("- standing: 3 falls (1 ground contact, 2 tilt; leaning backward 2, right 1). Pushes on at the fall or ended in the 1 s "
             "before: torso (long_small) in 2, held 5.0 s median; head (long_small) in 1, held 1.0 s median. "
             "Falls with no push around them: 1.") in table
 
