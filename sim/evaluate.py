@@ -20,12 +20,12 @@ commanded in-process the way the operator would:
 A trial fails when the robot falls (torso or head on the ground, or the
 safety's tilt limit). Each fall is recorded with its context: what ended the
 trial (ground contact or tilt), which way the torso leaned, the mode and
-command of the moment, and the
-pushes that were on or had ended in the second before (category, body, force
-and torque, how long they were held); results.md sums them up under the
-table. Also measured: the mean absolute joint error against the
-reference (the paper's tracking table), and for walking the commanded versus
-measured path velocity. Writes results.json and results.md (the table).
+command of the moment, and the pushes that were on or had ended in the second
+before (category, body, force and torque, how long they were held);
+results.md sums them up under the table. Also measured: the mean absolute
+joint error against the reference (the paper's tracking table), and for
+walking the commanded versus measured path velocity. Writes results.json and
+results.md (the table).
 
 Then, unless ``--no-figures``, the parts in sim/evaluate_figures.py, through
 the same loop: the commanded versus measured velocity of one walking trial
