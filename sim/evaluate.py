@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.disturbance import PushLog
 from puppet.control.modes import episodic_name, is_episodic
 from puppet.robot import POLICY_DT
 
@@ -75,50 +76,7 @@ class Trial:
     seconds: float
     mae: float
     velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
-    fall: dict | None = None  # the fall's context (see PushLog and _fall_context)
-
-
-class PushLog:
-    """The twin's pushes as the trial sees them, sampled after every tick.
-
-    Only reads the disturbance process (its draws stay untouched, so the trial does not
-    change). ``recent(t)`` lists the pushes on at ``t`` or ended within ``RECENT_S`` before.
-    """
-
-    RECENT_S = 1.0
-
-    def __init__(self, disturbances) -> None:
-        self.process = disturbances
-        slots = disturbances.slots if disturbances is not None else []
-        self.names = [(c.name, body) for c, body in slots]
-        self.pushes: list[dict | None] = [None] * len(slots)  # the latest push per slot
-
-    def sample(self, t: float) -> None:
-        if self.process is None:
-            return
-        active, wrench = self.process.active[0], self.process.wrench[0]
-        for i, on in enumerate(active):
-            push = self.pushes[i]
-            if on and (push is None or push["ended"] is not None):
-                category, body = self.names[i]
-                w = wrench[i] * self.process.category_scale(category)
-                self.pushes[i] = {"category": category, "body": body, "start": t, "ended": None,
-                                  "force_n": round(float(np.linalg.norm(w[:3])), 2),
-                                  "torque_nm": round(float(np.linalg.norm(w[3:])), 3),
-                                  "force_xyz": [round(float(f), 2) for f in w[:3]]}
-            elif not on and push is not None and push["ended"] is None:
-                push["ended"] = t
-
-    def recent(self, t: float) -> list[dict]:
-        out = []
-        for push in self.pushes:
-            if push is None or (push["ended"] is not None and t - push["ended"] > self.RECENT_S):
-                continue
-            end = t if push["ended"] is None else push["ended"]
-            out.append({"category": push["category"], "body": push["body"], "force_n": push["force_n"],
-                        "torque_nm": push["torque_nm"], "force_xyz": push["force_xyz"],
-                        "held_s": round(end - push["start"], 2), "on_at_fall": push["ended"] is None})
-        return out
+    fall: dict | None = None  # the fall's context (see _fall_context)
 
 
 def _fall_context(loop, pushes: PushLog, t: float) -> dict:
@@ -133,7 +91,7 @@ def _fall_context(loop, pushes: PushLog, t: float) -> dict:
 
     sw, state = loop.switcher, loop.state
     recent = pushes.recent(t)
-    on = [q["force_xyz"] for q in recent if q["on_at_fall"]]
+    on = [q["force_xyz"] for q in recent if q["still_on"]]
     path = quat_from_yaw(sw.path_frame[2])
     lean = rotate_inverse(path, rotate(state.torso_quat, np.array([0.0, 0.0, 1.0])))[:2]
     force = rotate_inverse(path, np.sum(on, axis=0))[:2] if on else np.zeros(2)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, DisturbanceProcess
+from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, DisturbanceProcess, PushLog
 
 
 def test_wrenches_and_durations_stay_inside_the_table():
@@ -78,3 +78,28 @@ def test_one_category_ramps_on_top_of_the_curriculum():
     assert p.category_scale(SHORT_LARGE.name) == 0.5 * 0.2 and p.category_scale("long_small") == 0.5
     with pytest.raises(ValueError, match="no disturbance category 'gust'.*short_small"):
         p.set_category_scale("gust", 1.0)
+
+
+def test_the_push_log_keeps_pushes_that_are_on_or_ended_within_a_second():
+    process = DisturbanceProcess(1, SMALL, np.random.default_rng(0))
+    process.active[:] = False
+    log = PushLog(process)
+    slot = 4  # long_small on the torso
+    assert log.names[slot] == ("long_small", "torso")
+    log.sample(0.0)
+    assert log.recent(0.0) == []
+    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.2]
+    for t in (0.5, 1.0, 2.5):
+        log.sample(t)
+    on = log.recent(2.5)
+    assert on == [{"category": "long_small", "body": "torso", "force_n": 5.0, "torque_nm": 0.2,
+                   "force_xyz": [3.0, 4.0, 0.0], "held_s": 2.0, "still_on": True}]
+    process.active[0, slot], process.wrench[0, slot] = False, 0.0
+    log.sample(3.0)
+    assert log.recent(3.5)[0]["held_s"] == 2.5 and not log.recent(3.5)[0]["still_on"]
+    assert log.recent(4.5) == []  # ended more than a second before
+    process.set_category_scale("long_small", 0.5)  # a new push is logged at its effective size
+    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.0]
+    log.sample(5.0)
+    assert log.recent(5.0)[0]["force_n"] == 2.5 and log.recent(5.0)[0]["held_s"] == 0.0
+    assert PushLog(None).recent(1.0) == []

@@ -29,7 +29,7 @@ def test_a_fall_is_recorded_with_its_cause_mode_command_and_pushes(tmp_path):
         assert push["category"] in ("short_small", "long_small")
         assert 0.0 <= push["force_n"] <= 5.0 * 3 ** 0.5 and 0.0 <= push["torque_nm"] <= 0.25 * 3 ** 0.5
         assert push["held_s"] >= 0.0 and np.linalg.norm(push["force_xyz"]) == pytest.approx(push["force_n"], abs=0.02)
-    on = [q["force_xyz"][:2] for q in fall["pushes"] if q["on_at_fall"]]
+    on = [q["force_xyz"][:2] for q in fall["pushes"] if q["still_on"]]
     net = np.linalg.norm(np.sum(on, axis=0)) if on else 0.0  # the path frame turns it, keeps its size
     assert np.linalg.norm(fall["net_force_xy_n"]) == pytest.approx(net, abs=0.05)
     assert np.linalg.norm(fall["lean_xy"]) == pytest.approx(np.sin(fall["tilt_rad"]), abs=2e-3)
@@ -37,36 +37,8 @@ def test_a_fall_is_recorded_with_its_cause_mode_command_and_pushes(tmp_path):
     assert calm.survived and calm.fall is None
 
 
-def test_the_push_log_keeps_pushes_that_are_on_or_ended_within_a_second():
-    from puppet.control.disturbance import SMALL, DisturbanceProcess
-    from sim.evaluate import PushLog
-
-    process = DisturbanceProcess(1, SMALL, np.random.default_rng(0))
-    process.active[:] = False
-    log = PushLog(process)
-    slot = 4  # long_small on the torso
-    assert log.names[slot] == ("long_small", "torso")
-    log.sample(0.0)
-    assert log.recent(0.0) == []
-    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.2]
-    for t in (0.5, 1.0, 2.5):
-        log.sample(t)
-    on = log.recent(2.5)
-    assert on == [{"category": "long_small", "body": "torso", "force_n": 5.0, "torque_nm": 0.2,
-                   "force_xyz": [3.0, 4.0, 0.0], "held_s": 2.0, "on_at_fall": True}]
-    process.active[0, slot], process.wrench[0, slot] = False, 0.0
-    log.sample(3.0)
-    assert log.recent(3.5)[0]["held_s"] == 2.5 and not log.recent(3.5)[0]["on_at_fall"]
-    assert log.recent(4.5) == []  # ended more than a second before
-    process.set_category_scale("long_small", 0.5)  # a new push is logged at its effective size
-    process.active[0, slot], process.wrench[0, slot] = True, [3.0, 4.0, 0.0, 0.0, 0.0, 0.0]
-    log.sample(5.0)
-    assert log.recent(5.0)[0]["force_n"] == 2.5 and log.recent(5.0)[0]["held_s"] == 0.0
-    assert PushLog(None).recent(1.0) == []
-
-
 def test_results_table_sums_up_the_falls():
-    push = {"category": "long_small", "body": "torso", "force_n": 4.0, "torque_nm": 0.1, "on_at_fall": True}
+    push = {"category": "long_small", "body": "torso", "force_n": 4.0, "torque_nm": 0.1, "still_on": True}
     seeds = [{"seed": 0, "completed": True, "seconds": 60.0},
              {"seed": 1, "completed": False, "seconds": 3.5,
               "fall": {"cause": "ground contact", "lean_xy": [-0.6, 0.2],

@@ -77,7 +77,11 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     # The generated test policies cannot balance: they fall, and each fall is followed by a
     # restart and "robot on", so the soak goes on to the end.
     assert len(falls) >= 2, "the tiny test policies are expected to fall"
-    assert all({"t_s", "policy", "activity"} <= set(f) for f in falls)
+    assert all({"t_s", "policy", "activity", "pushes"} <= set(f) for f in falls)
+    large = [f for f in falls if any(q["category"] == "short_large" for q in f["pushes"])]
+    assert report["falls_after_large_push"] == len(large)
+    for push in (q for f in falls for q in f["pushes"]):
+        assert push["category"] in report["disturbances"] and push["held_s"] >= 0.0
     assert [f["t_s"] for f in falls] == sorted(f["t_s"] for f in falls)
     assert report["falls_per_hour"] == pytest.approx(len(falls) / (40 / 3600), rel=1e-3)
     assert report["time_per_policy_s"]["fall"] >= 2.0 * (len(falls) - 1)

@@ -4,7 +4,8 @@ For each (category, body) slot a force and torque, drawn uniformly per
 dimension with a random sign, is applied for a random "on" duration, then a
 random "off" duration follows. The process runs independently per body and
 per environment; ``scale`` implements the training curriculum (0 to 1), and
-``set_category_scale`` one category's own ramp on top of it.
+``set_category_scale`` one category's own ramp on top of it. ``PushLog``
+watches one robot's process, to say which pushes came before a fall.
 """
 
 from __future__ import annotations
@@ -124,3 +125,48 @@ class DisturbanceProcess:
         out = np.zeros((self.num_envs, len(self.bodies), 6))
         np.add.at(out, (slice(None), self._slot_body), self.wrench * self._slot_scale[:, None])
         return out * self.scale
+
+
+class PushLog:
+    """The pushes of a one-robot process as an observer sees them, sampled once per tick.
+
+    Only reads ``disturbances`` (a DisturbanceProcess with num_envs 1, or None): its random
+    draws stay untouched, so observing changes nothing. ``recent(t)`` lists the pushes on at
+    ``t`` or ended within ``RECENT_S`` before, for a fall's report (sim.evaluate, the soak).
+    Sampled at the policy rate, a push is seen to a tick's precision.
+    """
+
+    RECENT_S = 1.0
+
+    def __init__(self, disturbances) -> None:
+        self.process = disturbances
+        slots = disturbances.slots if disturbances is not None else []
+        self.names = [(c.name, body) for c, body in slots]
+        self.pushes: list[dict | None] = [None] * len(slots)  # the latest push per slot
+
+    def sample(self, t: float) -> None:
+        if self.process is None:
+            return
+        active, wrench = self.process.active[0], self.process.wrench[0]
+        for i, on in enumerate(active):
+            push = self.pushes[i]
+            if on and (push is None or push["ended"] is not None):
+                category, body = self.names[i]
+                w = wrench[i] * self.process.category_scale(category)
+                self.pushes[i] = {"category": category, "body": body, "start": t, "ended": None,
+                                  "force_n": round(float(np.linalg.norm(w[:3])), 2),
+                                  "torque_nm": round(float(np.linalg.norm(w[3:])), 3),
+                                  "force_xyz": [round(float(f), 2) for f in w[:3]]}
+            elif not on and push is not None and push["ended"] is None:
+                push["ended"] = t
+
+    def recent(self, t: float) -> list[dict]:
+        out = []
+        for push in self.pushes:
+            if push is None or (push["ended"] is not None and t - push["ended"] > self.RECENT_S):
+                continue
+            end = t if push["ended"] is None else push["ended"]
+            out.append({"category": push["category"], "body": push["body"], "force_n": push["force_n"],
+                        "torque_nm": push["torque_nm"], "force_xyz": push["force_xyz"],
+                        "held_s": round(end - push["start"], 2), "still_on": push["ended"] is None})
+        return out

@@ -12,12 +12,13 @@ A fall is counted, left on the ground for ``FALL_PAUSE_S``, then the robot is
 "picked up": the twin is reset to the default pose and the onboard loop
 restarts in its startup state, from which the puppeteer presses "robot on".
 
-The report (JSON): falls (time, policy, activity), time per reported policy,
-tracking error per policy (``puppet.show.report``), command clamps (ticks on
-which the active policy's command was outside its trained ranges, by field),
-requests never honoured, engine actions ignored, activity counts, faults
-seen, and memory (resident set size, and Python allocations with
-``--tracemalloc``) sampled over the run. The target is one simulated hour
+The report (JSON): falls (time, policy, activity, the pushes on or ended in
+the second before, and how many came after a large torso push), time per
+reported policy, tracking error per policy (``puppet.show.report``), command
+clamps (ticks on which the active policy's command was outside its trained
+ranges, by field), requests never honoured, engine actions ignored, activity
+counts, faults seen, and memory (resident set size, and Python allocations
+with ``--tracemalloc``) sampled over the run. The target is one simulated hour
 without a fall.
 """
 
@@ -38,6 +39,7 @@ import numpy as np
 from puppet.clock import SimClock
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.disturbance import ALL as ALL_DISTURBANCES
+from puppet.control.disturbance import SHORT_LARGE, PushLog
 from puppet.operator.outbox import Outbox
 from puppet.operator.status import reported_mode
 from puppet.reliability.puppeteer import RandomPuppeteer
@@ -174,6 +176,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
         return OnboardLoop(twin, library, port, clock, feet=feet)
 
     loop = new_loop()
+    pushes = PushLog(twin.disturbances)
     engine = AnimationEngine(button_map, ClipLibrary.load(), model=model)
     outbox = Outbox()
     puppeteer = RandomPuppeteer(button_map, np.random.default_rng(seed))
@@ -198,6 +201,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
                 port.send(msg)
             ignored.add(t, out.diagnostics.ignored)
             loop.tick()
+            pushes.sample(t + DT)
             state = loop.last_state_msg
             builder.observe(t, state, out.requests)
             per_policy[state.policy] += 1
@@ -205,8 +209,12 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             if state.policy == FROZEN_FALL and fallen_at is None:
                 fallen_at = t
                 was = loop.switcher.mode  # the policy acting when it fell
-                falls.append({"t_s": round(t, 2), "policy": was, "activity": puppeteer.activity})
-                say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity})")
+                around = pushes.recent(t + DT)
+                falls.append({"t_s": round(t, 2), "policy": was, "activity": puppeteer.activity,
+                              "pushes": around})
+                large = [q for q in around if q["category"] == SHORT_LARGE.name]
+                say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity})"
+                    + (f" after a {large[0]['force_n']:.0f} N torso push" if large else ""))
             elif fallen_at is not None and t - fallen_at >= FALL_PAUSE_S:
                 fallen_at = None  # pick the robot up: default pose, onboard restarted
                 twin.reset()
@@ -236,6 +244,9 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
         "target_met": not falls and sim >= 3600.0 - 1e-6,
         "falls": falls,
         "falls_per_hour": round(len(falls) / (sim / 3600.0), 3),
+        # Falls with a large (90-150 N) torso push on or ended within PushLog.RECENT_S before.
+        "falls_after_large_push": sum(any(q["category"] == SHORT_LARGE.name for q in f["pushes"])
+                                      for f in falls),
         "time_per_policy_s": {p: round(n * DT, 2) for p, n in per_policy.most_common()},
         "tracking_error_rad": telemetry["tracking_error_rad"],
         "command_clamps": clamps.result(),
@@ -293,7 +304,8 @@ def run(args: argparse.Namespace) -> int:
     path.write_text(json.dumps(report, indent=2) + "\n")
     mem = report["memory"]
     say(f"done: {report['sim_hours']} h simulated in {report['wall_s']} s wall "
-        f"({report['speed_sim_per_wall']}x), falls {len(report['falls'])}, clamped ticks "
+        f"({report['speed_sim_per_wall']}x), falls {len(report['falls'])} "
+        f"({report['falls_after_large_push']} after a large push), clamped ticks "
         f"{report['command_clamps']['clamped_ticks']}, rss growth "
         f"{mem.get('rss_mb_growth')} MB; report {path}")
     if report["policies"]["missing"]:
