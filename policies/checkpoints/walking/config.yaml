@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 22.0
+budget_minutes: 112.0
 save_every: 10
 curriculum_iterations: 1500
 command_scale_start: 0.1
@@ -22,4 +22,4 @@ critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
-small_disturbance_gain: 1.8
+small_disturbance_gain: 1.6
