@@ -1,0 +1,47 @@
+"""sim.push_limit: the held-push probe on the committed standing checkpoint, and the criterion's push sums."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from sim.push_limit import DIRECTIONS, criterion_push_share, held_push_survival, main
+
+STANDING = Path(__file__).resolve().parents[1] / "policies" / "checkpoints" / "standing" / "checkpoint.pt"
+
+
+def test_a_trained_stander_holds_no_push_and_falls_to_a_shove_in_every_direction():
+    table = held_push_survival(STANDING, forces=(0.0, 150.0), repeats=1, seconds=1.0, onset=0.2)
+    assert table.forces == (0.0, 150.0)
+    assert set(table.share) == set(DIRECTIONS)
+    assert all(values == [1.0, 0.0] for values in table.share.values()), table.share
+
+
+def test_the_criterion_pushes_sum_to_at_most_their_physical_total():
+    # Every small push at its maximum, aligned, is about 27 N torso-equivalent: 30 N is never
+    # reached; 1 N, with pushes on most of the time, in most 20 s trials.
+    table = criterion_push_share(forces=(1.0, 10.0, 14.0, 30.0), trials=200, seconds=20.0)
+    for direction, share in table.share.items():
+        assert share[0] > 0.85, direction
+        assert share[0] >= share[1] >= share[2] >= share[3] == 0.0, (direction, share)
+    # The table is symmetric: no direction is pushed harder than another.
+    at_10 = np.array([share[1] for share in table.share.values()])
+    assert at_10.max() - at_10.min() < 0.15, table.share
+
+
+def test_the_table_prints_one_row_per_direction():
+    table = criterion_push_share(forces=(5.0, 50.0), trials=20, seconds=2.0)
+    lines = table.lines("force [N]")
+    assert lines[0].split() == ["force", "[N]", "5", "50"]
+    assert [line.split()[0] for line in lines[1:]] == list(DIRECTIONS)
+
+
+def test_a_missing_or_episodic_checkpoint_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="no such checkpoint"):
+        held_push_survival(tmp_path / "none.pt")
+    torch.save({"config": {"task": "jump"}}, tmp_path / "jump.pt")
+    with pytest.raises(SystemExit, match="'config.task' is 'jump'"):
+        held_push_survival(tmp_path / "jump.pt")
+    with pytest.raises(SystemExit):
+        main([str(tmp_path / "jump.pt"), "--repeats", "0"])
