@@ -37,10 +37,13 @@ TASKS = ("standing", "walking")
 
 @dataclass(frozen=True)
 class PushTable:
-    """``share[direction]``: one value per force in ``forces``."""
+    """``share[direction]``: one value per force in ``forces``. ``com_ahead_mm``: the held-push
+    probe's robots' centre of mass ahead of the middle of their soles just before the push
+    (heading frame, mean over robots; a standing reference puts it at 0), else None."""
 
     forces: tuple[float, ...]
     share: dict[str, list[float]]
+    com_ahead_mm: float | None = None
 
     def lines(self, label: str) -> list[str]:
         head = f"{label:<12}" + "".join(f"{f:>7.0f}" for f in self.forces)
@@ -80,7 +83,10 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     up = np.ones(n, dtype=bool)
     obs, _ = env.observations()
     log.info("%s, %s: %d robots, a steady torso push from %.1f s for %.1f s", checkpoint, task, n, onset, seconds)
+    com_ahead = None
     for k in range(steps):
+        if k == onset_steps:
+            com_ahead = _com_ahead_of_soles(env)
         if k >= onset_steps:
             # The heading is the path frame's: the reference's forward, which each reset draws at random.
             c, s = np.cos(env.path_frame[:, 2]), np.sin(env.path_frame[:, 2])
@@ -93,7 +99,22 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
         up &= ~terminated  # a robot that ended is reset by the environment; it stays counted as down
     share = {d: [float(up[(unit == u).all(1) & (magnitude == f)].mean()) for f in forces]
              for d, u in DIRECTIONS.items()}
-    return PushTable(forces, share)
+    return PushTable(forces, share, 1000.0 * float(np.mean(com_ahead)))
+
+
+def _com_ahead_of_soles(env) -> np.ndarray:
+    """(N,) m: each robot's centre of mass ahead of the middle of its four sole capsules, along its heading."""
+    import mujoco
+
+    model, data = env.model, mujoco.MjData(env.model)
+    out = np.zeros(env.num_envs)
+    for i in range(env.num_envs):
+        data.qpos[:] = env.physics.qpos[i]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        heading = np.array([np.cos(env.path_frame[i, 2]), np.sin(env.path_frame[i, 2])])
+        out[i] = (data.subtree_com[0, :2] - data.geom_xpos[env.sole_geoms, :2].mean(0)) @ heading
+    return out
 
 
 def criterion_push_share(forces=FORCES, trials: int = 2000, seconds: float = 60.0, hold: float = 0.5,
@@ -147,6 +168,9 @@ def main(argv=None) -> None:
     share = criterion_push_share(a.forces)
     print(f"Still up after a steady torso push of {a.seconds:g} s ({a.repeats} robots each, zero commands):")
     print("\n".join(held.lines("force [N]")))
+    where = "ahead of" if held.com_ahead_mm >= 0 else "behind"
+    print(f"Before the push their centre of mass stood {abs(held.com_ahead_mm):.1f} mm {where} the middle of the "
+          "soles, on average (the standing reference puts it there).")
     print("60 s trials of the criterion's small pushes whose torso-equivalent push reaches the force, held 0.5 s:")
     print("\n".join(share.lines("force [N]")))
 

@@ -16,6 +16,8 @@ def test_a_trained_stander_holds_no_push_and_falls_to_a_shove_in_every_direction
     assert table.forces == (0.0, 150.0)
     assert set(table.share) == set(DIRECTIONS)
     assert all(values == [1.0, 0.0] for values in table.share.values()), table.share
+    # It stands balanced: its centre of mass over its soles (they reach 60 mm either way).
+    assert abs(table.com_ahead_mm) < 20.0, table.com_ahead_mm
 
 
 def test_the_criterion_pushes_sum_to_at_most_their_physical_total():

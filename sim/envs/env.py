@@ -102,7 +102,7 @@ class PuppetEnv:
             self._disturbed = np.array([self.model.body(b).id for b in self.disturbances.bodies])
             assert tuple(self.disturbances.bodies) == WRENCH_BODIES  # the critic's wrench order
         self._floor = self.model.geom("floor").id
-        self._soles = np.array([self.model.geom(f"{side}_sole_{part}").id
+        self.sole_geoms = np.array([self.model.geom(f"{side}_sole_{part}").id
                                 for side in ("left", "right") for part in ("in", "out")])
         self._base_mass = self.model.body_mass.copy()
         self._base_inertia = self.model.body_inertia.copy()
@@ -174,7 +174,7 @@ class PuppetEnv:
         self.q_measured[ids] = q
         self.tau[ids] = 0.0
         self.episode_length[ids] = 0
-        self.physics.forward_sensors(ids, self._soles)
+        self.physics.forward_sensors(ids, self.sole_geoms)
 
     def _randomize_models(self, ids: np.ndarray) -> None:
         if not self.cfg.randomize:
