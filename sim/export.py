@@ -158,9 +158,9 @@ def actor_from_checkpoint(state: dict):
     return checkpoint_actor(state).as_onnx()
 
 
-def export_checkpoint(checkpoint: Path | str, task: str, out: Path | str, *,
-                      duration: float | None = None, walk: WalkTiming | None = None) -> Path:
-    """Export the actor of a sim.train checkpoint for ``task``."""
+def load_checkpoint(checkpoint: Path | str) -> dict:
+    """The state of a sim.train checkpoint file, refused (SystemExit naming the file) when it is
+    missing or lacks the actor or the config."""
     import torch
 
     checkpoint = Path(checkpoint)
@@ -170,6 +170,14 @@ def export_checkpoint(checkpoint: Path | str, task: str, out: Path | str, *,
     for key in ("actor_state_dict", "config"):
         if key not in state:
             raise SystemExit(f"{checkpoint}: field {key!r} missing: not a sim.train checkpoint")
+    return state
+
+
+def export_checkpoint(checkpoint: Path | str, task: str, out: Path | str, *,
+                      duration: float | None = None, walk: WalkTiming | None = None) -> Path:
+    """Export the actor of a sim.train checkpoint for ``task``."""
+    checkpoint = Path(checkpoint)
+    state = load_checkpoint(checkpoint)
     saved_task = state["config"].get("task")
     if saved_task != task:
         raise SystemExit(f"{checkpoint}: field 'config.task' is {saved_task!r}, not {task!r}")

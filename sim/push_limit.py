@@ -57,13 +57,10 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
 
     from sim.envs.env import EnvConfig, PuppetEnv
     from sim.envs.tasks import make_task
-    from sim.export import checkpoint_actor
+    from sim.export import checkpoint_actor, load_checkpoint
 
-    checkpoint = Path(checkpoint)
-    if not checkpoint.is_file():
-        raise SystemExit(f"{checkpoint}: no such checkpoint")
-    state = torch.load(checkpoint, weights_only=False, map_location="cpu")
-    task = state.get("config", {}).get("task")
+    state = load_checkpoint(checkpoint)
+    task = state["config"].get("task")
     if task not in TASKS:
         raise SystemExit(f"{checkpoint}: field 'config.task' is {task!r}; the probe holds zero commands, "
                          f"which only {' and '.join(TASKS)} have")

@@ -16,7 +16,7 @@ def test_a_trained_stander_holds_no_push_and_falls_to_a_shove_in_every_direction
     assert table.forces == (0.0, 150.0)
     assert set(table.share) == set(DIRECTIONS)
     assert all(values == [1.0, 0.0] for values in table.share.values()), table.share
-    # It stands balanced: its centre of mass over its soles (they reach 60 mm either way).
+    # It stands balanced: its centre of mass over its soles (they reach 50 mm either way of the reference's).
     assert abs(table.com_ahead_mm) < 20.0, table.com_ahead_mm
 
 
@@ -42,7 +42,7 @@ def test_the_table_prints_one_row_per_direction():
 def test_a_missing_or_episodic_checkpoint_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="no such checkpoint"):
         held_push_survival(tmp_path / "none.pt")
-    torch.save({"config": {"task": "jump"}}, tmp_path / "jump.pt")
+    torch.save({"config": {"task": "jump"}, "actor_state_dict": {}}, tmp_path / "jump.pt")
     with pytest.raises(SystemExit, match="'config.task' is 'jump'"):
         held_push_survival(tmp_path / "jump.pt")
     with pytest.raises(SystemExit):
