@@ -1,10 +1,13 @@
 """Benchmark: ``puppet play`` speed (simulated seconds per wall second) on a show.
 
-    python bench/bench_play.py [SHOW] [--repeat N] [--video]
+    python bench/bench_play.py [SHOW] [--policies DIR] [--repeat N] [--video]
 
 Plays the show headless in-process (engine + onboard loop + twin on a
 SimClock, telemetry log on, as ``puppet play`` runs it) and prints one JSON
 line: simulated duration, wall time and speed per run, and the best speed.
+The policies are the README main command's (policies/preliminary): with
+policies/ alone there is no standing policy and the robot stays frozen, which
+would time a show that never moves.
 """
 
 from __future__ import annotations
@@ -16,8 +19,11 @@ import platform
 import tempfile
 from pathlib import Path
 
+from puppet.policy import PolicyLibrary
 from puppet.show.format import load_show
 from puppet.show.player import play
+
+MAIN_POLICIES = Path(__file__).resolve().parent.parent / "policies" / "preliminary"
 
 
 def measure(quick: bool = False) -> list:
@@ -27,7 +33,7 @@ def measure(quick: bool = False) -> list:
     logging.basicConfig(level=logging.ERROR)
     show = load_show("demo")
     with tempfile.TemporaryDirectory() as tmp:
-        report = play(show, telemetry=Path(tmp) / "t.jsonl")
+        report = play(show, policies=PolicyLibrary.load(MAIN_POLICIES), telemetry=Path(tmp) / "t.jsonl")
     return [Metric("play speed, demo show (headless, telemetry on)", report["speed_sim_per_wall"],
                    "x real time", better="higher",
                    note=f"{report['duration_s']:.0f} s show in {report['wall_s']:.1f} s; "
@@ -37,6 +43,7 @@ def measure(quick: bool = False) -> list:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("show", nargs="?", default="demo")
+    p.add_argument("--policies", type=Path, default=MAIN_POLICIES)
     p.add_argument("--repeat", type=int, default=1)
     p.add_argument("--video", action="store_true", help="also render a 640x480 MP4 at 25 fps")
     args = p.parse_args()
@@ -45,7 +52,7 @@ def main() -> int:
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for i in range(args.repeat):
-            report = play(show, telemetry=Path(tmp) / "t.jsonl",
+            report = play(show, policies=PolicyLibrary.load(args.policies), telemetry=Path(tmp) / "t.jsonl",
                           video=Path(tmp) / "v.mp4" if args.video else None)
             runs.append({"sim_s": report["duration_s"], "wall_s": report["wall_s"],
                          "speed": report["speed_sim_per_wall"]})
