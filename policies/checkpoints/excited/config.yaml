@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.25
 iterations: 100000
-budget_minutes: 0.0
+budget_minutes: 105.0
 save_every: 10
 curriculum_iterations: 200
 command_scale_start: 0.1
@@ -22,3 +22,4 @@ critic_min_learning_rate: 0.0001
 symmetry: false
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
+small_disturbance_gain: 1.3
