@@ -167,7 +167,7 @@ def main(argv=None) -> None:
     print("\n".join(held.lines("force [N]")))
     where = "ahead of" if held.com_ahead_mm >= 0 else "behind"
     print(f"Before the push their centre of mass stood {abs(held.com_ahead_mm):.1f} mm {where} the middle of the "
-          "soles, on average (the standing reference puts it there).")
+          "soles, on average (the standing reference puts it on the middle).")
     print("60 s trials of the criterion's small pushes whose torso-equivalent push reaches the force, held 0.5 s:")
     print("\n".join(share.lines("force [N]")))
 
