@@ -20,10 +20,11 @@ import tempfile
 from pathlib import Path
 
 from puppet.policy import PolicyLibrary
+from puppet.policy.library import DEFAULT_DIR
 from puppet.show.format import load_show
 from puppet.show.player import play
 
-MAIN_POLICIES = Path(__file__).resolve().parent.parent / "policies" / "preliminary"
+MAIN_POLICIES = DEFAULT_DIR / "preliminary"
 
 
 def measure(quick: bool = False) -> list:
