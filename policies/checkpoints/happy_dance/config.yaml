@@ -6,9 +6,9 @@ hidden:
 - 256
 - 256
 learning_rate: 0.001
-init_std: 0.25
+init_std: 0.1
 iterations: 100000
-budget_minutes: 0.0
+budget_minutes: 110.0
 save_every: 10
 curriculum_iterations: 200
 command_scale_start: 0.1
@@ -16,5 +16,10 @@ command_scale_step: 0.02
 seed: 0
 num_threads: 1
 checkpoint_dir: policies/checkpoints/happy_dance
-init_actor: ''
-critic_warmup_iterations: 0
+init_actor: policies/checkpoints/happy_dance/warmstart.pt
+critic_warmup_iterations: 10
+critic_min_learning_rate: 0.0001
+symmetry: true
+mirror_loss_coeff: 100.0
+extra_survival: 30.0
+small_disturbance_gain: 1.3
