@@ -5,6 +5,7 @@
     python -m sim.evaluate --trials 20 --push-trials 5      # fewer push-survival trials
     python -m sim.evaluate --no-figures                     # the tracking table only
     python -m sim.evaluate --no-disturbances --no-figures   # control: the same trials without pushes
+    python -m sim.evaluate --first-seed 200 --only walking  # confirm on seeds 200-399
 
 Each trial is the onboard loop (puppet.onboard.loop.OnboardLoop: switcher,
 safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
@@ -242,21 +243,23 @@ def _reference(task: str):
     return expected
 
 
-def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, disturbances=None) -> dict:
-    """``disturbances``: the twin's categories (default: SMALL, the criterion's; () for none)."""
+def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, disturbances=None,
+             first_seed: int = 0) -> dict:
+    """Seeds ``first_seed`` to ``first_seed + trials - 1`` per task. ``disturbances``: the twin's
+    categories (default: SMALL, the criterion's; () for none)."""
     results: dict[str, dict] = {}
     for task in tasks:
         start = time.time()
         with ProcessPoolExecutor(max_workers=workers) as pool:
             trial = functools.partial(run_trial, policies=policies, disturbances=disturbances)
-            runs = list(pool.map(trial, [task] * trials, range(trials)))
+            runs = list(pool.map(trial, [task] * trials, range(first_seed, first_seed + trials)))
         survived = np.mean([r.survived for r in runs])
         completed = np.mean([r.completed for r in runs])
         mae = float(np.nanmean([r.mae for r in runs]))
         vel = [r.velocity_error for r in runs if r.velocity_error is not None]
         target = TARGET_SURVIVAL.get(task, 0.95)
         results[task] = {
-            "trials": trials, "survival": float(survived), "completed": float(completed),
+            "trials": trials, "first_seed": first_seed, "survival": float(survived), "completed": float(completed),
             "target": target, "passed": bool(completed >= target), "mae_rad": mae,
             "paper_mae_rad": PAPER_MAE.get(task), "mean_velocity_error": float(np.mean(vel)) if vel else None,
             "mean_seconds": float(np.mean([r.seconds for r in runs])), "wall_s": round(time.time() - start, 1),
@@ -327,6 +330,8 @@ def main(argv=None) -> None:
     p.add_argument("--policies", type=Path, default=REPO / "policies")
     p.add_argument("--only", nargs="+", help="tasks to evaluate (default: every policy file's task)")
     p.add_argument("--trials", type=int, default=200)
+    p.add_argument("--first-seed", type=int, default=0,
+                   help="trials use seeds from this one on (another set confirms a result on new draws)")
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--out", type=Path, default=REPO / "out" / "evaluation")
     p.add_argument("--no-figures", action="store_true",
@@ -346,7 +351,8 @@ def main(argv=None) -> None:
     missing = [t for t in tasks if t not in available]
     if missing:
         raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}")
-    results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None)
+    results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None,
+                       a.first_seed)
     a.out.mkdir(parents=True, exist_ok=True)
     table = markdown(results, "Disturbances: none (a control run; the criterion has the small ones)."
                      if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).")

@@ -74,6 +74,17 @@ def test_the_control_run_without_disturbances_says_so(tmp_path):
     assert seen and all(d is None for d in seen)
 
 
+def test_first_seed_runs_a_fresh_set_of_seeds(tmp_path):
+    from sim.evaluate import main
+
+    make_policy(tmp_path / "p", "perpetual", seed=4)
+    main(["--policies", str(tmp_path / "p"), "--only", "standing", "--trials", "2", "--workers", "1",
+          "--first-seed", "200", "--no-figures", "--out", str(tmp_path / "out")])
+    result = json.loads((tmp_path / "out" / "results.json").read_text())["standing"]
+    assert result["first_seed"] == 200 and [r["seed"] for r in result["per_seed"]] == [200, 201]
+    assert result["per_seed"][0]["seconds"] == round(run_trial("standing", 200, tmp_path / "p", track=False).seconds, 2)
+
+
 def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale(monkeypatch):
     from types import SimpleNamespace
 
