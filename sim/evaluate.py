@@ -318,6 +318,9 @@ def markdown(results: dict, note: str = "") -> str:
         vel = f"{r['mean_velocity_error']:.3f}" if r["mean_velocity_error"] is not None else "-"
         lines.append(f"| {task} | {r['trials']} | {100 * r['completed']:.1f} % | {100 * r['target']:.0f} % | "
                      f"{r['mae_rad']:.3f} | {paper} | {vel} | {_failures(r)} |")
+    ranges = dict.fromkeys(f"{r.get('first_seed', 0)}-{r.get('first_seed', 0) + r['trials'] - 1}"
+                           for r in results.values())
+    lines += ["", f"Seeds {', '.join(ranges)} (`--first-seed` draws another set of commands and pushes)."]
     falls = [line for task, r in results.items() if (line := fall_summary(task, r))]
     if falls:
         lines += ["", "Falls (per_seed in results.json has each one's command and pushes):", *falls]

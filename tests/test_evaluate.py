@@ -80,6 +80,7 @@ def test_first_seed_runs_a_fresh_set_of_seeds(tmp_path):
     make_policy(tmp_path / "p", "perpetual", seed=4)
     main(["--policies", str(tmp_path / "p"), "--only", "standing", "--trials", "2", "--workers", "1",
           "--first-seed", "200", "--no-figures", "--out", str(tmp_path / "out")])
+    assert "Seeds 200-201 " in (tmp_path / "out" / "results.md").read_text()
     result = json.loads((tmp_path / "out" / "results.json").read_text())["standing"]
     assert result["first_seed"] == 200 and [r["seed"] for r in result["per_seed"]] == [200, 201]
     assert result["per_seed"][0]["seconds"] == round(run_trial("standing", 200, tmp_path / "p", track=False).seconds, 2)
@@ -115,6 +116,7 @@ def test_results_table_lists_each_policy_beside_the_paper():
     table = markdown({"standing": {"trials": 5, "completed": 0.4, "target": 0.99, "mae_rad": 0.05,
                                    "paper_mae_rad": 0.035, "mean_velocity_error": None}})
     assert "| standing | 5 | 40.0 % | 99 % | 0.050 | 0.035 | - | - |" in table
+    assert "Seeds 0-4 " in table
 
 
 def test_results_table_says_when_the_failed_trials_ended():
