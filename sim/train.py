@@ -360,6 +360,20 @@ class Trainer:
             for group in self.alg.optimizer.param_groups:
                 group["lr"] = rate
 
+    def _open_log(self):
+        """A fresh run starts a new log; a resumed one keeps the lines up to its checkpoint.
+
+        A run cut off between checkpoints has logged iterations that it will now train
+        again: drop those, so the log holds each iteration once.
+        """
+        path = self.dir / "log.jsonl"
+        if self.iteration == 0 or not path.exists():
+            return path.open("w")
+        kept = [line for line in path.read_text().splitlines(keepends=True)
+                if line.strip() and json.loads(line)["iteration"] <= self.iteration]
+        path.write_text("".join(kept))
+        return path.open("a")
+
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
@@ -372,7 +386,7 @@ class Trainer:
         episode_reward = np.zeros(self.env.num_envs)
         finished_rewards: list[float] = []
         finished_lengths: list[int] = []
-        logf = (self.dir / "log.jsonl").open("a" if self.iteration > 0 else "w")  # a fresh run starts a new log
+        logf = self._open_log()
         try:
             while self.iteration < cfg.iterations and not self._stop:
                 t0 = time.time()

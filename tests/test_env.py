@@ -360,3 +360,21 @@ def test_a_run_from_before_the_large_push_ramps_it_in_from_where_it_resumes(tmp_
     assert log[-1]["disturbance_category_scales"]["short_large"] == pytest.approx(0.188, abs=1e-3)
     for t in (first, legacy):
         t.env.close()
+
+
+def test_a_run_cut_off_between_checkpoints_resumes_with_each_iteration_logged_once(tmp_path):
+    from sim.train import TrainConfig, Trainer
+
+    def config(iterations):
+        return TrainConfig(task="standing", num_envs=4, steps_per_env=4, hidden=(16,), iterations=iterations,
+                           save_every=2, checkpoint_dir=str(tmp_path))
+
+    Trainer(config(2)).train()
+    log = tmp_path / "log.jsonl"
+    # The iteration a cut-off run logged after its last checkpoint, and will train again.
+    lines = log.read_text().splitlines()
+    log.write_text("\n".join(lines + [lines[-1].replace('"iteration": 2', '"iteration": 3')]) + "\n")
+    resumed = Trainer(config(4))
+    assert resumed.load() and resumed.iteration == 2
+    resumed.train()
+    assert [json.loads(line)["iteration"] for line in log.read_text().splitlines()] == [1, 2, 3, 4]
