@@ -85,6 +85,11 @@ class TrainConfig:
     # standing met the 10-16 N sustained pushes that fell it too rarely to learn from them.
     # A resumed run keeps its own unless the flag is given again.
     small_disturbance_gain: float = 1.0
+    # Standing and walking: the probability that a drawn command keeps an entry at its default
+    # (None: the task's own, sim.envs.tasks). At the standing task's 0.3 a draw moves all eight
+    # entries at once in 6 % of holds; the criterion's random commands always do, and that is
+    # where its falls come. A resumed run keeps its own unless the flag is given again.
+    default_command_probability: float | None = None
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -96,7 +101,7 @@ class TrainConfig:
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
-             "small_disturbance_gain": 1.0}
+             "small_disturbance_gain": 1.0, "default_command_probability": None}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -187,6 +192,7 @@ class Trainer:
         self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
                                                             num_threads=cfg.num_threads,
                                                             extra_survival=cfg.extra_survival))
+        self._set_command_sampling()
         self.vec = RslEnv(self.env)
         if self.env.layout.kind in SYMMETRIC_KINDS:
             self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
@@ -252,6 +258,7 @@ class Trainer:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
         self.env.cfg.extra_survival = self.cfg.extra_survival
+        self._set_command_sampling()
         self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)
@@ -288,6 +295,14 @@ class Trainer:
         for name, start in self.disturbance_starts.items():
             gain = self.cfg.small_disturbance_gain if name in small else 1.0
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
+
+    def _set_command_sampling(self) -> None:
+        p = self.cfg.default_command_probability
+        if p is None:
+            return
+        if self.env.task.command_type is None:
+            raise SystemExit(f"--default-command-probability: the {self.cfg.task} task has no commands")
+        self.env.task.default_command_probability = p
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -507,6 +522,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--small-disturbance-gain", type=float, default=None,
                    help=f"the small disturbances' wrenches times this once ramped in (fresh runs: "
                         f"{d.small_disturbance_gain}, the paper's; resumed runs: the run's own)")
+    p.add_argument("--default-command-probability", type=float, default=None,
+                   help="standing and walking: the probability that a drawn command keeps an entry at "
+                        "its default (fresh runs: the task's own, 0.3 standing and 0.15 walking; "
+                        "resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
@@ -520,6 +539,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--curriculum-iterations must be at least 1, got {a.curriculum_iterations}")
     if not 0.0 <= a.small_disturbance_gain <= 3.0:
         p.error(f"--small-disturbance-gain must be between 0 and 3, got {a.small_disturbance_gain}")
+    if a.default_command_probability is not None and not 0.0 <= a.default_command_probability <= 1.0:
+        p.error(f"--default-command-probability must be between 0 and 1, got {a.default_command_probability}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

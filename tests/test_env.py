@@ -378,3 +378,29 @@ def test_a_run_cut_off_between_checkpoints_resumes_with_each_iteration_logged_on
     assert resumed.load() and resumed.iteration == 2
     resumed.train()
     assert [json.loads(line)["iteration"] for line in log.read_text().splitlines()] == [1, 2, 3, 4]
+
+
+def test_the_default_command_probability_sets_how_often_a_drawn_entry_stays_default_and_is_kept_on_resume(tmp_path):
+    from puppet.control.commands import StandCommand
+    from sim.train import Trainer, parse_args
+
+    def default_fraction(trainer) -> float:
+        cmd = trainer.env.task.sample_commands(np.random.default_rng(0), 4000)
+        return float(np.mean(cmd == StandCommand.default().to_array()))
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path)]
+    own = Trainer(parse_args(base + ["--iterations", "1"])[0])
+    assert default_fraction(own) == pytest.approx(0.3, abs=0.02)  # the task's own
+    first = Trainer(parse_args(base + ["--iterations", "1", "--default-command-probability", "0.05"])[0])
+    assert default_fraction(first) == pytest.approx(0.05, abs=0.01)
+    first.train()
+    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.default_command_probability == 0.05
+    assert default_fraction(resumed) == pytest.approx(0.05, abs=0.01)
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--default-command-probability", "1.5"])
+    with pytest.raises(SystemExit, match="no commands"):
+        Trainer(parse_args(["jump", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
+                            str(tmp_path / "jump"), "--default-command-probability", "0.1"])[0])

@@ -29,6 +29,7 @@ class StandTask:
     command_size = len(StandCommand.names())
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
+    default_command_probability = 0.3  # per entry (training's --default-command-probability)
 
     def __init__(self):
         from sim.reference.standing import StandingReference
@@ -36,7 +37,7 @@ class StandTask:
         self.generator = StandingReference()
 
     def sample_commands(self, rng, n):
-        return _uniform_commands(StandCommand, rng, n, p_default=0.3)
+        return _uniform_commands(StandCommand, rng, n, self.default_command_probability)
 
     def sample_command_hold(self, rng, n):
         return rng.uniform(1.0, 4.0, n)
@@ -56,6 +57,7 @@ class WalkTask:
     command_size = len(WalkCommand.names())
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
+    default_command_probability = 0.15
 
     def __init__(self):
         from sim.export import walk_timing
@@ -67,7 +69,7 @@ class WalkTask:
         self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
 
     def sample_commands(self, rng, n):
-        cmd = _uniform_commands(WalkCommand, rng, n, p_default=0.15)
+        cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability)
         # A third of the time only one velocity axis is active: clean forward, sideways or turning.
         names = WalkCommand.names()
         vel = [names.index(k) for k in ("vx", "vy", "yaw_rate")]
