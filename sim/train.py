@@ -36,7 +36,7 @@ from tensordict import TensorDict
 
 from puppet.control.disturbance import ALL, LONG_SMALL, SHORT_LARGE, SMALL
 from sim.envs.env import EnvConfig, PuppetEnv
-from sim.envs.tasks import make_task
+from sim.envs.tasks import StandTask, WalkTask, make_task
 from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
 
 log = logging.getLogger("sim.train")
@@ -189,10 +189,11 @@ class Trainer:
         torch.set_num_threads(max(1, cfg.num_threads))
         torch.set_flush_denormal(True)  # subnormal floats make CPU arithmetic many times slower
         self.cfg = cfg
-        self.env = PuppetEnv(make_task(cfg.task), EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
-                                                            num_threads=cfg.num_threads,
-                                                            extra_survival=cfg.extra_survival))
-        self._set_command_sampling()
+        task = make_task(cfg.task)
+        self._set_command_sampling(task)  # before the environment draws its first commands
+        self.env = PuppetEnv(task, EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
+                                             num_threads=cfg.num_threads,
+                                             extra_survival=cfg.extra_survival))
         self.vec = RslEnv(self.env)
         if self.env.layout.kind in SYMMETRIC_KINDS:
             self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
@@ -258,7 +259,7 @@ class Trainer:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
         self.env.cfg.extra_survival = self.cfg.extra_survival
-        self._set_command_sampling()
+        self._set_command_sampling(self.env.task)
         self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)
@@ -296,13 +297,13 @@ class Trainer:
             gain = self.cfg.small_disturbance_gain if name in small else 1.0
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
-    def _set_command_sampling(self) -> None:
+    def _set_command_sampling(self, task) -> None:
         p = self.cfg.default_command_probability
         if p is None:
             return
-        if self.env.task.command_type is None:
+        if task.command_type is None:
             raise SystemExit(f"--default-command-probability: the {self.cfg.task} task has no commands")
-        self.env.task.default_command_probability = p
+        task.default_command_probability = p
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -524,8 +525,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         f"{d.small_disturbance_gain}, the paper's; resumed runs: the run's own)")
     p.add_argument("--default-command-probability", type=float, default=None,
                    help="standing and walking: the probability that a drawn command keeps an entry at "
-                        "its default (fresh runs: the task's own, 0.3 standing and 0.15 walking; "
-                        "resumed runs: the run's own)")
+                        f"its default (fresh runs: the task's own, {StandTask.default_command_probability} "
+                        f"standing and {WalkTask.default_command_probability} walking; resumed runs: "
+                        "the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")

@@ -399,6 +399,8 @@ def test_the_default_command_probability_sets_how_often_a_drawn_entry_stays_defa
     resumed = Trainer(cfg)
     assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.default_command_probability == 0.05
     assert default_fraction(resumed) == pytest.approx(0.05, abs=0.01)
+    always = Trainer(parse_args(base + ["--fresh", "--default-command-probability", "1.0"])[0])
+    assert np.all(always.env.command_target == StandCommand.default().to_array())  # the first draws too
     with pytest.raises(SystemExit):
         parse_args(base + ["--default-command-probability", "1.5"])
     with pytest.raises(SystemExit, match="no commands"):
