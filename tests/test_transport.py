@@ -112,7 +112,9 @@ def test_a_failing_handler_is_counted_not_fatal(pair):
     pair.onboard.receiver._handler = handler
     for _ in range(3):
         pair.operator.put(PolicyMsg())
-    assert wait_for(lambda: len(calls) == 3)
+    # The drop is counted after the handler raises, so wait on the count itself.
+    assert wait_for(lambda: pair.onboard.stats.snapshot(time.time()).drops.get("handler_error") == 3)
+    assert len(calls) == 3
     assert pair.onboard.stats.snapshot(time.time()).drops == {"handler_error": 3}
 
 
