@@ -111,6 +111,8 @@ def test_a_client_written_from_the_protocol_page():
                                               "walk": {**WALK, "vx": 9.0}})
         assert wait_for(lambda: onboard.stats.snapshot(time.time()).received == 10)
         assert wait_for(lambda: onboard.stats.snapshot(time.time()).drops == {"stale_seq": 1})
+        # A message is counted before its handler runs: wait until the last one is in the inbox.
+        assert wait_for(lambda: getattr(inbox.latest("policy"), "flags", None) == ("walk.vx",))
         got = inbox.drain()
         assert [m.TYPE for m in got].count("policy") == 3
         policies = [m for m in got if m.TYPE == "policy"]
