@@ -36,7 +36,7 @@ from tensordict import TensorDict
 
 from puppet.control.disturbance import ALL, LONG_SMALL, SHORT_LARGE, SMALL
 from sim.envs.env import EnvConfig, PuppetEnv
-from sim.envs.tasks import StandTask, WalkTask, make_task
+from sim.envs.tasks import EDGE_FRACTION, StandTask, WalkTask, make_task
 from sim.symmetry import SYMMETRIC_KINDS, MirrorMaps, augment
 
 log = logging.getLogger("sim.train")
@@ -90,6 +90,12 @@ class TrainConfig:
     # entries at once in 6 % of holds; the criterion's random commands always do, and that is
     # where its falls come. A resumed run keeps its own unless the flag is given again.
     default_command_probability: float | None = None
+    # Standing and walking: the probability that a drawn entry not kept at its default comes
+    # from the outer quarter of its range at either end (sim.envs.tasks.EDGE_FRACTION) rather
+    # than from all of it. The criterion's falls gather where several entries sit near their
+    # limits at once, which a uniform draw rarely reaches. A resumed run keeps its own unless
+    # the flag is given again.
+    edge_command_probability: float = 0.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -101,7 +107,8 @@ class TrainConfig:
 # Config fields a resumed run inherits from its checkpoint (unless given again), and their
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
-             "small_disturbance_gain": 1.0, "default_command_probability": None}
+             "small_disturbance_gain": 1.0, "default_command_probability": None,
+             "edge_command_probability": 0.0}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -298,12 +305,15 @@ class Trainer:
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
     def _set_command_sampling(self, task) -> None:
-        p = self.cfg.default_command_probability
-        if p is None:
-            return
-        if task.command_type is None:
-            raise SystemExit(f"--default-command-probability: the {self.cfg.task} task has no commands")
-        task.default_command_probability = p
+        p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
+        for flag, given in (("--default-command-probability", p_default is not None),
+                            ("--edge-command-probability", p_edge > 0.0)):
+            if given and task.command_type is None:
+                raise SystemExit(f"{flag}: the {self.cfg.task} task has no commands")
+        if p_default is not None:
+            task.default_command_probability = p_default
+        if task.command_type is not None:
+            task.edge_command_probability = p_edge
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -528,6 +538,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         f"its default (fresh runs: the task's own, {StandTask.default_command_probability} "
                         f"standing and {WalkTask.default_command_probability} walking; resumed runs: "
                         "the run's own)")
+    p.add_argument("--edge-command-probability", type=float, default=None,
+                   help="standing and walking: the probability that a drawn entry not kept at its default "
+                        f"comes from the outer {EDGE_FRACTION:.0%} of its range at either end (fresh runs: "
+                        f"{d.edge_command_probability}, uniform; resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
@@ -543,6 +557,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--small-disturbance-gain must be between 0 and 3, got {a.small_disturbance_gain}")
     if a.default_command_probability is not None and not 0.0 <= a.default_command_probability <= 1.0:
         p.error(f"--default-command-probability must be between 0 and 1, got {a.default_command_probability}")
+    if not 0.0 <= a.edge_command_probability <= 1.0:
+        p.error(f"--edge-command-probability must be between 0 and 1, got {a.edge_command_probability}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

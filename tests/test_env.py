@@ -406,3 +406,36 @@ def test_the_default_command_probability_sets_how_often_a_drawn_entry_stays_defa
     with pytest.raises(SystemExit, match="no commands"):
         Trainer(parse_args(["jump", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
                             str(tmp_path / "jump"), "--default-command-probability", "0.1"])[0])
+
+
+def test_edge_draws_land_in_the_outer_quarter_of_each_range_and_are_kept_on_resume(tmp_path):
+    from puppet.control.commands import StandCommand
+    from sim.envs.tasks import EDGE_FRACTION
+    from sim.train import Trainer, parse_args
+
+    lo, hi = StandCommand.lower(), StandCommand.upper()
+
+    def edge_fraction(trainer) -> float:
+        cmd = trainer.env.task.sample_commands(np.random.default_rng(0), 4000)
+        moved = cmd != StandCommand.default().to_array()
+        outer = np.minimum(cmd - lo, hi - cmd) <= EDGE_FRACTION * (hi - lo)
+        assert np.all((cmd >= lo) & (cmd <= hi))  # still within the declared ranges
+        return float(np.mean(outer[moved]))
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path)]
+    uniform = Trainer(parse_args(base + ["--iterations", "1"])[0])
+    assert edge_fraction(uniform) == pytest.approx(2 * EDGE_FRACTION, abs=0.02)
+    first = Trainer(parse_args(base + ["--iterations", "1", "--edge-command-probability", "0.6"])[0])
+    # 60 % edge draws, and the other 40 % land in the outer half as often as a uniform draw does
+    assert edge_fraction(first) == pytest.approx(0.6 + 0.4 * 2 * EDGE_FRACTION, abs=0.02)
+    first.train()
+    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.edge_command_probability == 0.6
+    assert resumed.env.task.edge_command_probability == 0.6
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--edge-command-probability", "-0.1"])
+    with pytest.raises(SystemExit, match="no commands"):
+        Trainer(parse_args(["jump", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
+                            str(tmp_path / "jump"), "--edge-command-probability", "0.3"])[0])

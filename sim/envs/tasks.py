@@ -13,10 +13,23 @@ from puppet.control.commands import StandCommand, WalkCommand
 from sim.envs.rewards import WeightBoost
 
 
-def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float) -> np.ndarray:
-    """Uniform over the declared ranges; each entry is its default with probability p_default."""
+# The outer share of a command range, at either end, that an edge draw lands in.
+EDGE_FRACTION = 0.25
+
+
+def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float,
+                      p_edge: float = 0.0) -> np.ndarray:
+    """Uniform over the declared ranges; each entry is its default with probability p_default.
+
+    Otherwise, with probability p_edge, the entry is drawn from the outer EDGE_FRACTION of its
+    range at either end instead, so that the corners where several entries sit near their
+    limits at once come more often than a uniform draw makes them."""
     lo, hi = ctype.lower(), ctype.upper()
     out = rng.uniform(lo, hi, (n, lo.size))
+    if p_edge > 0.0:  # no extra draws otherwise: a run without edge draws keeps its sequence
+        depth = rng.uniform(0.0, EDGE_FRACTION, (n, lo.size)) * (hi - lo)
+        edge = np.where(rng.random((n, lo.size)) < 0.5, lo + depth, hi - depth)
+        out = np.where(rng.random((n, lo.size)) < p_edge, edge, out)
     keep_default = rng.random((n, lo.size)) < p_default
     return np.where(keep_default, ctype.default().to_array(), out)
 
@@ -30,6 +43,7 @@ class StandTask:
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
     default_command_probability = 0.3  # per entry (training's --default-command-probability)
+    edge_command_probability = 0.0  # per entry (training's --edge-command-probability)
 
     def __init__(self):
         from sim.reference.standing import StandingReference
@@ -37,7 +51,8 @@ class StandTask:
         self.generator = StandingReference()
 
     def sample_commands(self, rng, n):
-        return _uniform_commands(StandCommand, rng, n, self.default_command_probability)
+        return _uniform_commands(StandCommand, rng, n, self.default_command_probability,
+                                 self.edge_command_probability)
 
     def sample_command_hold(self, rng, n):
         return rng.uniform(1.0, 4.0, n)
@@ -58,6 +73,7 @@ class WalkTask:
     episode_seconds = 12.0
     boosts: tuple[WeightBoost, ...] = ()
     default_command_probability = 0.15
+    edge_command_probability = 0.0
 
     def __init__(self):
         from sim.export import walk_timing
@@ -69,7 +85,8 @@ class WalkTask:
         self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
 
     def sample_commands(self, rng, n):
-        cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability)
+        cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability,
+                                self.edge_command_probability)
         # A third of the time only one velocity axis is active: clean forward, sideways or turning.
         names = WalkCommand.names()
         vel = [names.index(k) for k in ("vx", "vy", "yaw_rate")]
