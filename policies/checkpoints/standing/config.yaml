@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 100.0
+budget_minutes: 30.0
 save_every: 10
 curriculum_iterations: 1000
 command_scale_start: 0.1
@@ -24,3 +24,4 @@ mirror_loss_coeff: 100.0
 extra_survival: 30.0
 small_disturbance_gain: 1.5
 default_command_probability: 0.1
+edge_command_probability: 0.3
