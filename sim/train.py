@@ -306,14 +306,15 @@ class Trainer:
 
     def _set_command_sampling(self, task) -> None:
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
-        for flag, given in (("--default-command-probability", p_default is not None),
-                            ("--edge-command-probability", p_edge > 0.0)):
-            if given and task.command_type is None:
-                raise SystemExit(f"{flag}: the {self.cfg.task} task has no commands")
+        if task.command_type is None:
+            for flag, given in (("--default-command-probability", p_default is not None),
+                                ("--edge-command-probability", p_edge > 0.0)):
+                if given:
+                    raise SystemExit(f"{flag}: the {self.cfg.task} task has no commands")
+            return
         if p_default is not None:
             task.default_command_probability = p_default
-        if task.command_type is not None:
-            task.edge_command_probability = p_edge
+        task.edge_command_probability = p_edge
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
