@@ -8,13 +8,13 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 75.0
+budget_minutes: 24.0
 save_every: 10
 curriculum_iterations: 200
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/tantrum
 init_actor: policies/checkpoints/tantrum/warmstart.pt
 critic_warmup_iterations: 10
@@ -23,3 +23,5 @@ symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
 small_disturbance_gain: 1.0
+default_command_probability: null
+edge_command_probability: 0.0
