@@ -546,8 +546,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
-    # A resumed run keeps its own curriculum, symmetry, survival bonus and small-push gain
-    # (INHERITED) unless the flag is given again.
+    # A resumed run keeps its own curriculum, symmetry, survival bonus, small-push gain and
+    # command-draw probabilities (INHERITED) unless the flag is given again.
     flags = {"fresh": a.fresh, "reset_critic": a.reset_critic, "action_std": a.action_std,
              "inherit": tuple(k for k in INHERITED if getattr(a, k) is None)}
     for key in flags["inherit"]:
