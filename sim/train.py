@@ -541,7 +541,7 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         "the run's own)")
     p.add_argument("--edge-command-probability", type=float, default=None,
                    help="standing and walking: the probability that a drawn entry not kept at its default "
-                        f"comes from the outer {EDGE_FRACTION:.0%} of its range at either end (fresh runs: "
+                        f"comes from the outer {EDGE_FRACTION * 100:.0f} %% of its range at either end (fresh runs: "
                         f"{d.edge_command_probability}, uniform; resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
