@@ -6,7 +6,8 @@ operator's gamepad frame and screen presses, the animation engine and the
 operator's ``Outbox`` turn them into protocol messages, and the onboard loop
 (policies, switcher, safety, low-level control) receives them through a
 ``LocalPort`` and steps the MuJoCo twin, with the paper's disturbance table
-(puppet/control/disturbance.py, all three categories) pushing it.
+(puppet/control/disturbance.py, all three categories; ``--disturbances small``
+keeps the two small ones, the policy criterion's, and ``off`` none) pushing it.
 
 A fall is counted, left on the ground for ``FALL_PAUSE_S``, then the robot is
 "picked up": the twin is reset to the default pose and the onboard loop
@@ -38,8 +39,7 @@ import numpy as np
 
 from puppet.clock import SimClock
 from puppet.control.commands import StandCommand, WalkCommand
-from puppet.control.disturbance import ALL as ALL_DISTURBANCES
-from puppet.control.disturbance import SHORT_LARGE, PushLog
+from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, PushLog
 from puppet.operator.outbox import Outbox
 from puppet.operator.status import reported_mode
 from puppet.reliability.puppeteer import RandomPuppeteer
@@ -49,6 +49,9 @@ from puppet.show.report import ReportBuilder
 from puppet.control.modes import FROZEN_FALL
 
 log = logging.getLogger(__name__)
+
+# --disturbances: the categories of the paper's table that push the twin.
+DISTURBANCES = {"all": ALL, "small": SMALL, "off": ()}
 
 DT = POLICY_DT
 FALL_PAUSE_S = 2.0  # a fallen robot stays down this long before it is picked up
@@ -140,14 +143,15 @@ def _r(x: float | None) -> float | None:
 
 
 def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdeck",
-         disturbances: bool = True, fixed_base: bool = False, progress: Callable[[str], None] | None = None,
+         disturbances: str = "all", fixed_base: bool = False, progress: Callable[[str], None] | None = None,
          progress_every_s: float = 60.0, memory_every_s: float = 60.0,
          trace_memory: bool = False) -> dict:
     """Run the soak for ``hours`` of simulated time; returns the report (module docstring).
 
-    ``policies``: a PolicyLibrary (default: policies/). ``fixed_base`` hangs the torso in
-    the air (a check of the harness: nothing can fall). ``progress`` gets one line every
-    ``progress_every_s`` simulated seconds and one per fall.
+    ``policies``: a PolicyLibrary (default: policies/). ``disturbances``: a key of
+    DISTURBANCES (all three categories, the two small ones, or none). ``fixed_base`` hangs
+    the torso in the air (a check of the harness: nothing can fall). ``progress`` gets one
+    line every ``progress_every_s`` simulated seconds and one per fall.
     """
     from puppet.animation.engine import AnimationEngine
     from puppet.animation.library import ClipLibrary
@@ -161,6 +165,8 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
 
     if not hours > 0:
         raise ValueError(f"--sim-hours must be > 0, got {hours}")
+    if disturbances not in DISTURBANCES:
+        raise ValueError(f"--disturbances must be one of {', '.join(DISTURBANCES)}, got {disturbances!r}")
     say = progress or (lambda line: None)
     library = policies if policies is not None else PolicyLibrary.load()
     button_map = load_mapping(mapping)
@@ -168,7 +174,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     feet = FeetKinematics(model)
     clock = SimClock()
     port = LocalPort(clock, keep=2)
-    cats = ALL_DISTURBANCES if disturbances else ()
+    cats = DISTURBANCES[disturbances]
     twin = MujocoTwin(load_model(fixed_base=True) if fixed_base else model, seed=seed,
                       disturbances=cats)
 
@@ -268,8 +274,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of the puppeteer, twin and pushes")
     p.add_argument("--policies", type=Path, help="policy folder (default policies/)")
     p.add_argument("--mapping", "--map", dest="map", default="steamdeck", help="gamepad button map (default steamdeck)")
-    p.add_argument("--no-disturbances", action="store_true",
-                   help="switch the paper's disturbance table off")
+    p.add_argument("--disturbances", choices=list(DISTURBANCES), default="all",
+                   help="the paper's disturbance table: all three categories (default), the two "
+                        "small ones (the policy criterion's) or off")
+    p.add_argument("--no-disturbances", dest="disturbances", action="store_const", const="off",
+                   help="the same as --disturbances off")
     p.add_argument("--fixed-base", action="store_true",
                    help="hang the twin's torso in the air (checks the harness; nothing falls)")
     p.add_argument("--out", type=Path, default=Path("out") / "soak",
@@ -288,11 +297,10 @@ def run(args: argparse.Namespace) -> int:
     library = PolicyLibrary.load(args.policies) if args.policies else PolicyLibrary.load()
     say = lambda line: print(line, flush=True)  # noqa: E731 - progress goes to stdout
     say(f"soak: {args.sim_hours} simulated hours, seed {args.seed}, map {args.map}, "
-        f"policies {', '.join(library.modes) or 'none'}, disturbances "
-        f"{'off' if args.no_disturbances else 'on'}")
+        f"policies {', '.join(library.modes) or 'none'}, disturbances {args.disturbances}")
     try:
         report = soak(args.sim_hours, seed=args.seed, policies=library, mapping=args.map,
-                      disturbances=not args.no_disturbances, fixed_base=args.fixed_base,
+                      disturbances=args.disturbances, fixed_base=args.fixed_base,
                       progress=say,
                       progress_every_s=60.0 * args.progress_every,
                       trace_memory=args.tracemalloc)
