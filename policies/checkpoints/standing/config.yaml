@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 95.0
+budget_minutes: 92.0
 save_every: 10
 curriculum_iterations: 1000
 command_scale_start: 0.1
@@ -22,6 +22,6 @@ critic_min_learning_rate: 0.0001
 symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
-small_disturbance_gain: 1.5
+small_disturbance_gain: 2.0
 default_command_probability: 0.1
 edge_command_probability: 0.3
