@@ -184,16 +184,17 @@ def test_cli_writes_the_report(policies, tmp_path, capsys):
                  str(tmp_path)]) == 2
 
 
-@pytest.mark.parametrize("flags, categories", [(["--disturbances", "small"], ["short_small", "long_small"]),
-                                               (["--disturbances", "off"], []),
-                                               (["--no-disturbances"], [])])
-def test_cli_picks_the_disturbance_categories(policies, tmp_path, capsys, flags, categories):
+@pytest.mark.parametrize("flags, name, categories", [
+    (["--disturbances", "small"], "small", ["short_small", "long_small"]),
+    (["--disturbances", "off"], "off", []),
+    (["--no-disturbances"], "off", [])])
+def test_cli_picks_the_disturbance_categories(policies, tmp_path, capsys, flags, name, categories):
     rc = main(["soak", "--sim-hours", "0.001", "--policies", str(policies), "--out", str(tmp_path),
                "--fixed-base", *flags])
     assert rc == 0
     report = json.loads((tmp_path / "report.json").read_text())
     assert report["disturbances"] == categories
-    assert f"disturbances {flags[-1] if len(flags) == 2 else 'off'}" in capsys.readouterr().out
+    assert f"disturbances {name}" in capsys.readouterr().out
 
 
 def test_an_unknown_disturbance_set_is_refused(policies, tmp_path, capsys):
