@@ -124,7 +124,7 @@ def test_actions_stay_continuous_across_switches(policies):
     # Observation the walking policy sees on its first tick: the standing policy's actions.
     sw.set_commands(walk=WalkCommand(vx=0.3))
     sw.request("walk")
-    sw.update()
+    sw.update(loop.state)
     obs = sw.observation(loop.state)
     layout = sw.policy.layout
     np.testing.assert_allclose(obs[layout.slice("action_prev1")], last_stand, rtol=1e-6, atol=1e-7)
@@ -132,17 +132,22 @@ def test_actions_stay_continuous_across_switches(policies):
     assert sw.mode == "walk"
 
 
-def test_path_frame_carries_over_into_standing(policies):
+def test_leaving_a_walk_restarts_the_frame_on_the_feet_and_standing_converges_from_there(policies):
     loop, port = make_loop(policies)
+    sw = loop.switcher
     drive(loop, port, 40, mode="walk", walk=WalkCommand(vx=0.5, yaw_rate=0.5))
-    walked = loop.switcher.path_frame.copy()
-    while loop.switcher.mode == "walk":
-        frame_before = loop.switcher.path_frame.copy()
+    walked = sw.path_frame.copy()
+    while sw.mode == "walk":
         drive(loop, port, 1, mode="stand")
-    # Standing starts converging from where walking left the frame, it is not reset.
-    assert np.linalg.norm(walked[:2]) > 0.05
-    step = np.linalg.norm(loop.switcher.path_frame[:2] - frame_before[:2])
-    assert step < 0.05
+    # The first standing tick's observation has the frame on the feet, not where walking left it.
+    feet_at_switch = sw.feet_frame(loop.state)
+    assert np.linalg.norm(walked[:2] - feet_at_switch[:2]) > 0.1  # the fixed-base robot stayed behind
+    frame_after_one_tick = sw.path_frame.copy()
+    drive(loop, port, 1, mode="stand")
+    # Standing converges from there (1 s time constant): a small step per tick, no jump.
+    assert np.linalg.norm(sw.path_frame[:2] - frame_after_one_tick[:2]) < 0.01
+    assert np.linalg.norm(frame_after_one_tick[:2] - feet_at_switch[:2]) < 0.02
+    assert sw.switches[-1][:2] == ("walk", "stand")
 
 
 def test_commands_are_clamped_to_the_trained_ranges(policies):

@@ -216,12 +216,12 @@ class OnboardLoop:
             # freeze 0.5 s later (a step to the neutral pose was still moving then).
             self.switcher.set_commands(walk=WalkCommand.default())
             self._walk_until = None
-            self.switcher.force_stand()
+            self.switcher.force_stand(self.state)
 
     # -- actuation --------------------------------------------------------------------------
     def _policy_period(self) -> None:
         sw = self.switcher
-        sw.update()
+        sw.update(self.state)
         try:
             target = action_to_target(sw.act(self.state))
         except NonFiniteObservation as e:  # a bad state estimate: hold this tick, keep the policy
@@ -251,7 +251,7 @@ class OnboardLoop:
         self.safety.faults.add("policy_error")
         self.library.disable(mode, f"failed at runtime: {error}")
         if mode != "stand" and "stand" in self.library:
-            self.switcher.force_stand()
+            self.switcher.force_stand(self.state)
         else:
             self.safety.has_stand = "stand" in self.library
             self._motion_stop(self.clock.now(), "policy_error")

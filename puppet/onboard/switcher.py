@@ -11,10 +11,14 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
   requests meanwhile are ignored. An episodic request starts a motion once
   per request (a held request does not replay it).
 * Actions stay continuous: every policy sees the same a_{t-1}, a_{t-2}.
-* The path frame carries over: standing converges from where walking left it;
-  an episodic motion keeps the frame it started in.
+* Leaving a walk, the path frame restarts on the feet, where standing and the
+  episodic motions start in training. A walk's frame runs ahead of a robot that
+  lags its command, as far as the projection allows (0.25 m, 0.6 rad), and from
+  there standing fell within 1.5 s of most handovers. Otherwise the frame carries
+  over: standing converges from where it was; an episodic motion keeps the frame
+  it started in.
 
-Per 50 Hz tick the loop calls ``update()`` (apply switching rules), ``act(state)``
+Per 50 Hz tick the loop calls ``update(state)`` (apply switching rules), ``act(state)``
 (observation -> action of the active policy) and, after the low-level steps,
 ``advance(state)`` (path frame and phase), exactly as the training environment
 orders them. Path frame and phase use the shared code in puppet.control.
@@ -86,8 +90,12 @@ class Switcher:
         """Start standing: path frame on the feet, history = the held target as actions."""
         self.mode = self.requested = self._last_request = "stand"
         self.phase = 0.0
-        self.path_frame = self.feet.frame(state.torso_pos, state.torso_quat, state.q)
+        self.path_frame = self.feet_frame(state)
         self.hold(held_target)
+
+    def feet_frame(self, state: RobotState) -> np.ndarray:
+        """(3,) the frame at the mean position and heading of the feet, from the state estimate."""
+        return self.feet.frame(state.torso_pos, state.torso_quat, state.q)
 
     def hold(self, target: np.ndarray) -> None:
         """Set the action history to ``target`` (J,) rad, as if it had been held (the training
@@ -116,11 +124,11 @@ class Switcher:
         self._last_request = mode
         self.requested = mode
 
-    def force_stand(self) -> None:
+    def force_stand(self, state: RobotState) -> None:
         """Switch to standing now, whatever the phase (motion stop, a failed policy)."""
         self.requested = "stand"
         if self.mode != "stand":
-            self._switch("stand")
+            self._switch("stand", state)
 
     # -- per tick ---------------------------------------------------------------------------
     @property
@@ -134,12 +142,13 @@ class Switcher:
         walk = self.library.get("walk")
         return bool(walk is not None and walk.metadata.walk.in_double_support(self.phase))
 
-    def update(self) -> None:
-        """Apply the switching rules to the pending request (start of a tick)."""
+    def update(self, state: RobotState) -> None:
+        """Apply the switching rules to the pending request (start of a tick, ``state`` its
+        state estimate)."""
         want, mode = self.requested, self.mode
         if is_episodic(mode):
             if self.phase >= 1.0:
-                self._switch("stand")
+                self._switch("stand", state)
                 self.requested = "stand"
             return
         if want == mode:
@@ -149,13 +158,15 @@ class Switcher:
             return
         if mode == "walk" and not self.in_double_support():
             return  # wait for both feet to be down
-        self._switch(want)
+        self._switch(want, state)
         if is_episodic(want):
             self.requested = "stand"  # after the motion, stand unless asked otherwise
 
-    def _switch(self, mode: str) -> None:
+    def _switch(self, mode: str, state: RobotState) -> None:
         log.info("policy %s -> %s at phase %.3f", self.mode, mode, self.phase)
         self.switches.append((self.mode, mode, self.phase))
+        if self.mode == "walk":
+            self.path_frame = self.feet_frame(state)
         self.phase = self.walk_start_phase() if mode == "walk" else 0.0
         self.mode = mode
 
@@ -201,7 +212,7 @@ class Switcher:
         cmd = self.command()[None]
         feet = rate = duration = None
         if kind == "perpetual":
-            feet = self.feet.frame(state.torso_pos, state.torso_quat, state.q)[None]
+            feet = self.feet_frame(state)[None]
         elif kind == "periodic":
             table = self.policy.metadata.walk.phase_rate
             rate = table.evaluate(cmd[:, _walk_indices(table.axes)])
