@@ -6,6 +6,7 @@
     python -m sim.evaluate --no-figures                     # the tracking table only
     python -m sim.evaluate --no-disturbances --no-figures   # control: the same trials without pushes
     python -m sim.evaluate --first-seed 200 --only walking  # confirm on seeds 200-399
+    python -m sim.evaluate --only handover --no-figures     # walk-to-stand handovers
 
 Each trial is the onboard loop (puppet.onboard.loop.OnboardLoop: switcher,
 safety, the shared low-level path at 600 Hz) driving a seeded MujocoTwin with
@@ -16,7 +17,11 @@ commanded in-process the way the operator would:
 - walking: 1 s standing, then 20 s of random WalkCommands over the full ranges (2-5 s each);
   commands sweep towards each new target at the rate training uses (the engine's output
   is blended, never a step);
-- episodic <name>: 1 s standing, the motion, then 1 s standing again.
+- episodic <name>: 1 s standing, the motion, then 1 s standing again;
+- handover (only when asked for with ``--only``; needs standing and walking): 60 s of
+  standing and walking by turns, 2-5 s each under random commands as above, so that
+  every trial hands a walk over to standing about ten times. Its target is standing's:
+  surviving the handover is the standing policy's job. Not part of the policy criterion.
 
 A trial fails when the robot falls (torso or head on the ground, or the
 safety's tilt limit). Each fall is recorded with its context: what ended the
@@ -63,7 +68,8 @@ log = logging.getLogger("sim.evaluate")
 REPO = Path(__file__).resolve().parents[1]
 PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance": 0.027, "jump": 0.043,
              "tantrum": 0.032}
-TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95}  # episodic: 0.95
+TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95, "handover": 0.99}  # episodic: 0.95
+TIMED = {"standing": 60.0, "walking": 21.0, "handover": 60.0}  # trials of a fixed length (s)
 DT = POLICY_DT
 MAE_EVERY = 5  # ticks between tracking-error samples (the standing reference costs ~10 ms per call)
 
@@ -136,7 +142,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
               lead_in: float | None = None, disturbances=None, track: bool = True, observe=None) -> Trial:
     """One seeded trial of ``task`` ("standing", "walking" or an episodic motion id).
 
-    ``seconds``: length of a standing or walking trial (default 60 s, 21 s); ``lead_in``: standing
+    ``seconds``: length of a standing, walking or handover trial (default TIMED); ``lead_in``: standing
     before the walk or the motion (default 1 s); ``disturbances``: the twin's categories (default
     SMALL); ``track``: sample the tracking error; ``observe(loop, twin, t)``: called after every
     tick (sim.evaluate_figures). It must read ``loop.state``, never ``twin.read_state()``, which
@@ -153,11 +159,12 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
     reference = _reference(task) if track else (lambda sw: None)
     t, hold, stand, walk = 0.0, 0.0, StandCommand(), WalkCommand()
     stand_target, walk_target = stand.to_array(), walk.to_array()
-    lead_in = 0.0 if task == "standing" else (1.0 if lead_in is None else lead_in)
+    lead_in = 0.0 if task in ("standing", "handover") else (1.0 if lead_in is None else lead_in)
     duration = None  # episodic: set when the motion has ended
-    if task in ("standing", "walking"):
-        duration = seconds if seconds is not None else {"standing": 60.0, "walking": 21.0}[task]
+    if task in TIMED:
+        duration = seconds if seconds is not None else TIMED[task]
     started = finished = False
+    walking = True  # handover: which of the two the trial is in (it begins standing)
     while True:
         if duration is not None and t >= duration:
             break
@@ -168,7 +175,14 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             elif task == "walking":
                 walk_target = rng.uniform(WalkCommand.lower(), WalkCommand.upper())
                 hold = t + rng.uniform(2.0, 5.0)
-        if task in ("standing", "walking"):
+            elif task == "handover":
+                walking = not walking
+                stand_target = rng.uniform(StandCommand.lower(), StandCommand.upper())
+                walk_target = rng.uniform(WalkCommand.lower(), WalkCommand.upper())
+                hold = t + rng.uniform(2.0, 5.0)
+        if task == "handover":
+            mode, motion = ("walk" if walking else "stand"), None
+        elif task in TIMED:
             mode, motion = ("walk" if task == "walking" and t >= lead_in else "stand"), None
         else:
             mode, motion = ("episodic", task) if t >= lead_in and not started else ("stand", None)
@@ -182,7 +196,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
         if observe is not None:
             observe(loop, twin, t)
         sw = loop.switcher
-        if task not in ("standing", "walking"):
+        if task not in TIMED:
             started = started or is_episodic(sw.mode)
             if started and sw.mode == "stand" and not finished:
                 finished, duration = True, t + 1.0
@@ -198,7 +212,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             v_path = rotate_inverse(quat_from_yaw(sw.path_frame[2]), twin.data.qvel[:3])[:2]
             vel_errors.append(float(np.linalg.norm(v_path - walk.to_array()[4:6])))
     survived = not _fallen(loop)
-    completed = survived and (task in ("standing", "walking") or finished)
+    completed = survived and (task in TIMED or finished)
     fall = None if survived else _fall_context(loop, pushes, t)
     loop.close()
     return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
@@ -220,8 +234,8 @@ def _reference(task: str):
     from sim.reference.walking import WalkingReference
 
     standing = StandingReference()
-    walking = WalkingReference() if task == "walking" else None
-    motion = EpisodicMotion.load(task) if task not in ("standing", "walking") else None
+    walking = WalkingReference() if task in ("walking", "handover") else None
+    motion = EpisodicMotion.load(task) if task not in TIMED else None
 
     # The standing pose is a function of the command alone (the path frame places the torso,
     # not the joints), and a command is held for seconds once its sweep ends: solve it once
@@ -331,7 +345,7 @@ def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     p = argparse.ArgumentParser(prog="python -m sim.evaluate", description=__doc__.splitlines()[0])
     p.add_argument("--policies", type=Path, default=REPO / "policies")
-    p.add_argument("--only", nargs="+", help="tasks to evaluate (default: every policy file's task)")
+    p.add_argument("--only", nargs="+", help="tasks to evaluate (default: every policy file's task; handover on request)")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--first-seed", type=int, default=0,
                    help="trials use seeds from this one on (another set confirms a result on new draws)")
@@ -351,9 +365,12 @@ def main(argv=None) -> None:
     available = [{"stand": "standing", "walk": "walking"}.get(m, episodic_name(m))
                  for m in library.modes]
     tasks = a.only or available
+    if "handover" in tasks:  # asked for by name; it takes both policies
+        available += ["handover"] if {"standing", "walking"} <= set(available) else []
     missing = [t for t in tasks if t not in available]
     if missing:
-        raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}")
+        raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}"
+                         + (" (handover needs standing and walking)" if "handover" in missing else ""))
     results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None,
                        a.first_seed)
     a.out.mkdir(parents=True, exist_ok=True)

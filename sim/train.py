@@ -96,6 +96,11 @@ class TrainConfig:
     # limits at once, which a uniform draw rarely reaches. A resumed run keeps its own unless
     # the flag is given again.
     edge_command_probability: float = 0.0
+    # Standing: the probability that an episode starts from the walking reference at a
+    # double-support window (sim.envs.tasks.StandTask) instead of at rest. In an hour's soak
+    # most standing falls came within 1.5 s of the switch from walking, which no episode that
+    # starts at rest trains. A resumed run keeps its own unless the flag is given again.
+    walk_start_probability: float = 0.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -108,7 +113,7 @@ class TrainConfig:
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
              "small_disturbance_gain": 1.0, "default_command_probability": None,
-             "edge_command_probability": 0.0}
+             "edge_command_probability": 0.0, "walk_start_probability": 0.0}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -305,7 +310,13 @@ class Trainer:
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
     def _set_command_sampling(self, task) -> None:
+        """The task's command draws and, for standing, its share of starts from walking."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
+        p_walk = self.cfg.walk_start_probability
+        if p_walk > 0.0 and not hasattr(task, "walk_start_probability"):
+            raise SystemExit(f"--walk-start-probability: only standing starts from walking, not {self.cfg.task}")
+        if hasattr(task, "walk_start_probability"):
+            task.walk_start_probability = p_walk
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -543,11 +554,15 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    help="standing and walking: the probability that a drawn entry not kept at its default "
                         f"comes from the outer {EDGE_FRACTION * 100:.0f} %% of its range at either end (fresh runs: "
                         f"{d.edge_command_probability}, uniform; resumed runs: the run's own)")
+    p.add_argument("--walk-start-probability", type=float, default=None,
+                   help="standing: the probability that an episode starts from the walking reference at a "
+                        f"double-support window, as after a walk (fresh runs: {d.walk_start_probability}; "
+                        "resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
-    # A resumed run keeps its own curriculum, symmetry, survival bonus, small-push gain and
-    # command-draw probabilities (INHERITED) unless the flag is given again.
+    # A resumed run keeps its own curriculum, symmetry, survival bonus, small-push gain,
+    # command-draw and walk-start probabilities (INHERITED) unless the flag is given again.
     flags = {"fresh": a.fresh, "reset_critic": a.reset_critic, "action_std": a.action_std,
              "inherit": tuple(k for k in INHERITED if getattr(a, k) is None)}
     for key in flags["inherit"]:
@@ -560,6 +575,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--default-command-probability must be between 0 and 1, got {a.default_command_probability}")
     if not 0.0 <= a.edge_command_probability <= 1.0:
         p.error(f"--edge-command-probability must be between 0 and 1, got {a.edge_command_probability}")
+    if not 0.0 <= a.walk_start_probability <= 1.0:
+        p.error(f"--walk-start-probability must be between 0 and 1, got {a.walk_start_probability}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

@@ -439,3 +439,44 @@ def test_edge_draws_land_in_the_outer_quarter_of_each_range_and_are_kept_on_resu
     with pytest.raises(SystemExit, match="no commands"):
         Trainer(parse_args(["jump", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
                             str(tmp_path / "jump"), "--edge-command-probability", "0.3"])[0])
+
+
+def test_walk_starts_begin_standing_at_a_walks_double_support_with_its_momentum():
+    task = StandTask()
+    task.walk_start_probability = 0.5
+    env = PuppetEnv(task, EnvConfig(num_envs=64, seed=3, init_joint_noise=0.0, randomize=False,
+                                    disturbances=False))
+    standing, _ = task.reference(env.path_frame, env.phase, env.command)
+    at_rest = np.all(np.abs(env.q - standing.q) < 1e-9, axis=1)
+    assert 20 <= (~at_rest).sum() <= 44  # about half start from walking
+    _, _, linvel, _ = env.torso()
+    assert np.all(np.linalg.norm(linvel[at_rest], axis=1) < 1e-9)
+    assert np.median(np.linalg.norm(linvel[~at_rest, :2], axis=1)) > 0.1  # moving, as a walk ends
+    feet_z = np.stack([env.physics.sensor("left_foot_pos")[:, 2], env.physics.sensor("right_foot_pos")[:, 2]])
+    assert np.all(feet_z > 0.015) and np.all(feet_z < 0.06)  # both feet down in every start
+    env.close()
+
+    # The handover states lie in double support, a fifth of a gait cycle (the tabulated contact
+    # flag is interpolated, so a few right at a window's start read as not yet down).
+    ref = task.walk_handover(np.random.default_rng(0), np.zeros((500, 3)))
+    assert np.mean(ref.contact.all(axis=1)) > 0.95
+
+
+def test_walk_start_probability_is_kept_on_resume_and_refused_outside_standing(tmp_path):
+    from sim.train import Trainer, parse_args
+
+    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+            "--checkpoint-dir", str(tmp_path)]
+    first = Trainer(parse_args(base + ["--iterations", "1", "--walk-start-probability", "0.4"])[0])
+    assert first.env.task.walk_start_probability == 0.4
+    first.train()
+    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
+    resumed = Trainer(cfg)
+    assert resumed.env.task.walk_start_probability == 0.0  # a fresh run's default until loaded
+    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.walk_start_probability == 0.4
+    assert resumed.env.task.walk_start_probability == 0.4
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--walk-start-probability", "1.5"])
+    with pytest.raises(SystemExit, match="only standing"):
+        Trainer(parse_args(["walking", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
+                            str(tmp_path / "walking"), "--walk-start-probability", "0.3"])[0])

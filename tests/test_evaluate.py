@@ -86,6 +86,30 @@ def test_first_seed_runs_a_fresh_set_of_seeds(tmp_path):
     assert result["per_seed"][0]["seconds"] == round(run_trial("standing", 200, tmp_path / "p", track=False).seconds, 2)
 
 
+def test_a_handover_trial_walks_and_stands_by_turns_through_the_switcher():
+    """With the preliminary policies, so that the robot stays up long enough to switch."""
+    from sim.evaluate import REPO
+
+    modes = []
+    trial = run_trial("handover", 3, REPO / "policies" / "preliminary", seconds=12.0, disturbances=(),
+                      track=False, observe=lambda loop, twin, t: modes.append(loop.switcher.mode))
+    switches = [i for i in range(1, len(modes)) if modes[i] != modes[i - 1]]
+    assert modes[0] == "stand" and len(switches) >= 2  # stand, walk, stand at least
+    assert {modes[i] for i in switches} <= {"stand", "walk"}
+    held = np.diff(switches) * 0.02  # 2-5 s each, the walk's end waiting for double support
+    assert np.all((held > 1.9) & (held < 5.6))
+    assert trial.seconds == pytest.approx(12.0, abs=0.03) or not trial.survived
+
+
+def test_a_handover_evaluation_needs_standing_and_walking(tmp_path):
+    from sim.evaluate import main
+
+    make_policy(tmp_path, "perpetual", seed=4)
+    with pytest.raises(SystemExit, match="handover needs standing and walking"):
+        main(["--policies", str(tmp_path), "--only", "handover", "--trials", "1", "--no-figures",
+              "--out", str(tmp_path / "out")])
+
+
 def test_the_standing_reference_is_solved_once_per_command_and_never_goes_stale(monkeypatch):
     from types import SimpleNamespace
 

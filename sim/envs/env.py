@@ -152,7 +152,7 @@ class PuppetEnv:
         frame = np.zeros((n, 3))
         frame[:, 2] = rng.uniform(-np.pi, np.pi, n)
         self.path_frame[ids] = frame
-        ref, _ = task.reference(frame, self.phase[ids], self.command[ids])
+        ref = task.start_reference(rng, frame, self.phase[ids], self.command[ids])
         q = np.clip(ref.q + rng.normal(0, self.cfg.init_joint_noise, ref.q.shape), ROBOT.lower, ROBOT.upper)
         qpos = ref.qpos(self.model.qpos0, self.index.qpos)
         qpos[:, self.index.qpos] = q

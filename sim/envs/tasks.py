@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from puppet.control.commands import StandCommand, WalkCommand
+from puppet.robot import POLICY_DT
 from sim.envs.rewards import WeightBoost
 
 
@@ -34,8 +35,22 @@ def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float,
     return np.where(keep_default, ctype.default().to_array(), out)
 
 
-class StandTask:
-    """Perpetual: standing under random head and torso commands."""
+class Task:
+    """What the three motion types share: an episode starts from the task's own reference."""
+
+    def start_reference(self, rng, frame, phase, command):
+        """The reference state an episode starts from (reference state initialisation)."""
+        return self.reference(frame, phase, command)[0]
+
+
+class StandTask(Task):
+    """Perpetual: standing under random head and torso commands.
+
+    With probability ``walk_start_probability`` an episode starts instead from the walking
+    reference at the start of a double-support window, at a random walking command: the state
+    the switcher hands standing over in when a walk ends (puppet.onboard.switcher). Standing
+    that only ever starts at rest meets that momentum first in use.
+    """
 
     kind = "perpetual"
     command_type = StandCommand
@@ -44,11 +59,37 @@ class StandTask:
     boosts: tuple[WeightBoost, ...] = ()
     default_command_probability = 0.3  # per entry (training's --default-command-probability)
     edge_command_probability = 0.0  # per entry (training's --edge-command-probability)
+    walk_start_probability = 0.0  # per episode (training's --walk-start-probability)
 
     def __init__(self):
         from sim.reference.standing import StandingReference
 
         self.generator = StandingReference()
+        self._walking = None  # the walking reference, built on the first walk start
+
+    def start_reference(self, rng, frame, phase, command):
+        ref = super().start_reference(rng, frame, phase, command)
+        if self.walk_start_probability <= 0.0:  # no extra draws: a run without keeps its sequence
+            return ref
+        moving = rng.random(len(ref)) < self.walk_start_probability
+        if not moving.any():
+            return ref
+        return ref.where(moving, self.walk_handover(rng, frame[moving]))
+
+    def walk_handover(self, rng, frame):
+        """Walking reference states in ``frame`` (N, 3) where the switcher leaves a walk: within
+        one policy period of a double-support window's start, at random walking commands."""
+        if self._walking is None:
+            from sim.reference.walking import WalkingReference
+
+            self._walking = WalkingReference()
+        walk, n = self._walking, len(frame)
+        cmd = _uniform_commands(WalkCommand, rng, n, WalkTask.default_command_probability)
+        start, end = walk.double_support_windows(cmd)[np.arange(n), rng.integers(0, 2, n)].T
+        # The switcher checks once per tick, so it switches within a tick's phase advance.
+        into = rng.random(n) * np.minimum(walk.phase_rate(cmd) * POLICY_DT, end - start)
+        phase = (start + into) % 1.0
+        return walk.evaluate(frame, phase, cmd)[0]
 
     def sample_commands(self, rng, n):
         return _uniform_commands(StandCommand, rng, n, self.default_command_probability,
@@ -64,7 +105,7 @@ class StandTask:
         return self.generator.evaluate(frame, command), None
 
 
-class WalkTask:
+class WalkTask(Task):
     """Periodic: walking at random path velocities with head commands."""
 
     kind = "periodic"
@@ -110,7 +151,7 @@ class WalkTask:
         return self.generator.evaluate(frame, phase, command)
 
 
-class EpisodicTask:
+class EpisodicTask(Task):
     """Episodic: one authored motion from start to end; the path frame is the start frame."""
 
     kind = "episodic"

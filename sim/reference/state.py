@@ -35,6 +35,15 @@ class RefState:
         """The states at ``idx`` (an index array, slice or boolean mask)."""
         return RefState(**{f.name: getattr(self, f.name)[idx] for f in fields(self)})
 
+    def where(self, mask: np.ndarray, other: "RefState") -> "RefState":
+        """These states with the rows at boolean ``mask`` (N,) replaced, in order, by ``other``'s."""
+        out = {}
+        for f in fields(self):
+            values = getattr(self, f.name).copy()
+            values[mask] = getattr(other, f.name)
+            out[f.name] = values
+        return RefState(**out)
+
     @staticmethod
     def concatenate(states: list["RefState"]) -> "RefState":
         return RefState(**{f.name: np.concatenate([getattr(s, f.name) for s in states])
