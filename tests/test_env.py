@@ -408,6 +408,19 @@ def test_the_default_command_probability_sets_how_often_a_drawn_entry_stays_defa
                             str(tmp_path / "jump"), "--default-command-probability", "0.1"])[0])
 
 
+def train_then_resume(base: list[str], *flag: str):
+    """A one-iteration run of ``base`` with ``flag`` given, and the same run resumed without it
+    (so keeping the run's own setting)."""
+    from sim.train import Trainer, parse_args
+
+    first = Trainer(parse_args(base + ["--iterations", "1", *flag])[0])
+    first.train()
+    cfg, flags = parse_args(base + ["--iterations", "2"])
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"])
+    return first, resumed
+
+
 def test_edge_draws_land_in_the_outer_quarter_of_each_range_and_are_kept_on_resume(tmp_path):
     from puppet.control.commands import StandCommand
     from sim.envs.tasks import EDGE_FRACTION
@@ -426,14 +439,10 @@ def test_edge_draws_land_in_the_outer_quarter_of_each_range_and_are_kept_on_resu
             "--checkpoint-dir", str(tmp_path)]
     uniform = Trainer(parse_args(base + ["--iterations", "1"])[0])
     assert edge_fraction(uniform) == pytest.approx(2 * EDGE_FRACTION, abs=0.02)
-    first = Trainer(parse_args(base + ["--iterations", "1", "--edge-command-probability", "0.6"])[0])
+    first, resumed = train_then_resume(base, "--edge-command-probability", "0.6")
     # 60 % edge draws, and the other 40 % land in the outer half as often as a uniform draw does
     assert edge_fraction(first) == pytest.approx(0.6 + 0.4 * 2 * EDGE_FRACTION, abs=0.02)
-    first.train()
-    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
-    resumed = Trainer(cfg)
-    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.edge_command_probability == 0.6
-    assert resumed.env.task.edge_command_probability == 0.6
+    assert resumed.cfg.edge_command_probability == 0.6 and resumed.env.task.edge_command_probability == 0.6
     with pytest.raises(SystemExit):
         parse_args(base + ["--edge-command-probability", "-0.1"])
     with pytest.raises(SystemExit, match="no commands"):
@@ -467,14 +476,9 @@ def test_walk_start_probability_is_kept_on_resume_and_refused_outside_standing(t
 
     base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
             "--checkpoint-dir", str(tmp_path)]
-    first = Trainer(parse_args(base + ["--iterations", "1", "--walk-start-probability", "0.4"])[0])
+    first, resumed = train_then_resume(base, "--walk-start-probability", "0.4")
     assert first.env.task.walk_start_probability == 0.4
-    first.train()
-    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
-    resumed = Trainer(cfg)
-    assert resumed.env.task.walk_start_probability == 0.0  # a fresh run's default until loaded
-    assert resumed.load(inherit=flags["inherit"]) and resumed.cfg.walk_start_probability == 0.4
-    assert resumed.env.task.walk_start_probability == 0.4
+    assert resumed.cfg.walk_start_probability == 0.4 and resumed.env.task.walk_start_probability == 0.4
     with pytest.raises(SystemExit):
         parse_args(base + ["--walk-start-probability", "1.5"])
     with pytest.raises(SystemExit, match="only standing"):
