@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 92.0
+budget_minutes: 80.0
 save_every: 10
 curriculum_iterations: 1000
 command_scale_start: 0.1
@@ -25,3 +25,4 @@ extra_survival: 30.0
 small_disturbance_gain: 2.0
 default_command_probability: 0.1
 edge_command_probability: 0.3
+walk_start_probability: 0.3
