@@ -87,6 +87,19 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     assert report["time_per_policy_s"]["fall"] >= 2.0 * (len(falls) - 1)
     assert report["activities"]["robot_on"] >= len(falls)
     assert "fall" in report["faults_seen"]
+    for f in falls:  # the last switch since the robot was last picked up, if any
+        switch = f["last_switch"]
+        assert switch is None or (switch["from"] != switch["to"] and 0.0 <= switch["s_before"] <= f["t_s"])
+    handovers = [f for f in falls if f["last_switch"] and (f["last_switch"]["from"], f["last_switch"]["to"])
+                 == ("walk", "stand") and f["last_switch"]["s_before"] <= 2.0]
+    assert report["falls_after_walk_to_stand"] == len(handovers)
+
+
+def test_walk_to_stand_switches_are_counted(short):
+    report, lines = short
+    # The hung robot walks for a while (see above), and its walks end in standing.
+    assert report["walk_to_stand_switches"] >= 1
+    assert report["falls_after_walk_to_stand"] == 0 and not report["falls"]
 
 
 def test_memory_is_sampled(short):

@@ -14,7 +14,9 @@ A fall is counted, left on the ground for ``FALL_PAUSE_S``, then the robot is
 restarts in its startup state, from which the puppeteer presses "robot on".
 
 The report (JSON): falls (time, policy, activity, the pushes on or ended in
-the second before, and how many came after a large torso push), time per
+the second before, the last policy switch before it and how long before; how
+many came after a large torso push, and how many within ``HANDOVER_S`` of a
+walk-to-stand switch), time per
 reported policy, tracking error per policy (``puppet.show.report``), command
 clamps (ticks on which the active policy's command was outside its trained
 ranges, by field), requests never honoured, engine actions ignored, activity
@@ -55,6 +57,7 @@ DISTURBANCES = {"all": ALL, "small": SMALL, "off": ()}
 
 DT = POLICY_DT
 FALL_PAUSE_S = 2.0  # a fallen robot stays down this long before it is picked up
+HANDOVER_S = 2.0  # a fall this soon after a walk-to-stand switch is counted as the handover's
 TARGET = "one simulated hour without a fall"
 
 
@@ -191,6 +194,8 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     per_policy: Counter[str] = Counter()
     falls: list[dict] = []
     fallen_at: float | None = None
+    last_switch: tuple[float, str, str] | None = None  # (time, from, to)
+    walk_to_stand = 0
     ticks = int(round(hours * 3600.0 / DT))
     wall0 = time.perf_counter()
     next_progress, next_memory = progress_every_s, 0.0
@@ -206,7 +211,11 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             for msg in sent.all():  # policy, show and audio messages
                 port.send(msg)
             ignored.add(t, out.diagnostics.ignored)
+            mode = loop.switcher.mode
             loop.tick()
+            if loop.switcher.mode != mode:
+                last_switch = (t, mode, loop.switcher.mode)
+                walk_to_stand += last_switch[1:] == ("walk", "stand")
             pushes.sample(t + DT)
             state = loop.last_state_msg
             builder.observe(t, state, out.requests)
@@ -216,16 +225,21 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
                 fallen_at = t
                 was = loop.switcher.mode  # the policy acting when it fell
                 around = pushes.recent(t + DT)
+                switch = None if last_switch is None else {
+                    "from": last_switch[1], "to": last_switch[2], "s_before": round(t - last_switch[0], 2)}
                 falls.append({"t_s": round(t, 2), "policy": was, "activity": puppeteer.activity,
-                              "pushes": around})
+                              "pushes": around, "last_switch": switch})
                 large = [q for q in around if q["category"] == SHORT_LARGE.name]
                 say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity})"
-                    + (f" after a {large[0]['force_n']:.0f} N torso push" if large else ""))
+                    + (f" after a {large[0]['force_n']:.0f} N torso push" if large else "")
+                    + (f", {switch['s_before']:.1f} s after {switch['from']} -> {switch['to']}"
+                       if switch else ""))
             elif fallen_at is not None and t - fallen_at >= FALL_PAUSE_S:
                 fallen_at = None  # pick the robot up: default pose, onboard restarted
                 twin.reset()
                 loop.close()
                 loop = new_loop()
+                last_switch = None
             if t >= next_memory:
                 memory.sample(t)
                 next_memory += memory_every_s
@@ -253,6 +267,9 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
         # Falls with a large (90-150 N) torso push on or ended within PushLog.RECENT_S before.
         "falls_after_large_push": sum(any(q["category"] == SHORT_LARGE.name for q in f["pushes"])
                                       for f in falls),
+        # Falls whose last policy switch was from walking to standing, within HANDOVER_S.
+        "falls_after_walk_to_stand": sum(_after_handover(f) for f in falls),
+        "walk_to_stand_switches": walk_to_stand,
         "time_per_policy_s": {p: round(n * DT, 2) for p, n in per_policy.most_common()},
         "tracking_error_rad": telemetry["tracking_error_rad"],
         "command_clamps": clamps.result(),
@@ -265,6 +282,12 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
         "faults_seen": telemetry["faults_seen"],
         "memory": memory.result(hours),
     }
+
+
+def _after_handover(fall: dict) -> bool:
+    switch = fall["last_switch"]
+    return (switch is not None and (switch["from"], switch["to"]) == ("walk", "stand")
+            and switch["s_before"] <= HANDOVER_S)
 
 
 # -- CLI ------------------------------------------------------------------------------------
@@ -313,7 +336,8 @@ def run(args: argparse.Namespace) -> int:
     mem = report["memory"]
     say(f"done: {report['sim_hours']} h simulated in {report['wall_s']} s wall "
         f"({report['speed_sim_per_wall']}x), falls {len(report['falls'])} "
-        f"({report['falls_after_large_push']} after a large push), clamped ticks "
+        f"({report['falls_after_large_push']} after a large push, {report['falls_after_walk_to_stand']} "
+        f"within {HANDOVER_S:.0f} s of a walk-to-stand switch), clamped ticks "
         f"{report['command_clamps']['clamped_ticks']}, rss growth "
         f"{mem.get('rss_mb_growth')} MB; report {path}")
     if report["policies"]["missing"]:
