@@ -202,7 +202,7 @@ class Trainer:
         torch.set_flush_denormal(True)  # subnormal floats make CPU arithmetic many times slower
         self.cfg = cfg
         task = make_task(cfg.task)
-        self._set_command_sampling(task)  # before the environment draws its first commands
+        self._set_task_draws(task)  # before the environment draws its first commands and starts
         self.env = PuppetEnv(task, EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
                                              num_threads=cfg.num_threads,
                                              extra_survival=cfg.extra_survival))
@@ -271,7 +271,7 @@ class Trainer:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
         self.env.cfg.extra_survival = self.cfg.extra_survival
-        self._set_command_sampling(self.env.task)
+        self._set_task_draws(self.env.task)
         self._set_symmetry()
         if not reset_critic:
             self._adapt_saved_critic(state)
@@ -309,7 +309,7 @@ class Trainer:
             gain = self.cfg.small_disturbance_gain if name in small else 1.0
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
-    def _set_command_sampling(self, task) -> None:
+    def _set_task_draws(self, task) -> None:
         """The task's command draws and, for standing, its share of starts from walking."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
         p_walk = self.cfg.walk_start_probability
