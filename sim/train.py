@@ -101,6 +101,9 @@ class TrainConfig:
     # most standing falls came within 1.5 s of the switch from walking, which no episode that
     # starts at rest trains. A resumed run keeps its own unless the flag is given again.
     walk_start_probability: float = 0.0
+    # Standing: a handover bank (sim.handover_bank) that those walk starts come from, states the
+    # walking policy reached, instead of the walking reference's. Empty: the reference's.
+    walk_start_bank: str = ""
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -113,7 +116,8 @@ class TrainConfig:
 # values for checkpoints saved before the field existed.
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
              "small_disturbance_gain": 1.0, "default_command_probability": None,
-             "edge_command_probability": 0.0, "walk_start_probability": 0.0}
+             "edge_command_probability": 0.0, "walk_start_probability": 0.0,
+             "walk_start_bank": ""}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -313,10 +317,14 @@ class Trainer:
         """The task's command draws and, for standing, its share of starts from walking."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
         p_walk = self.cfg.walk_start_probability
-        if p_walk > 0.0 and not hasattr(task, "walk_start_probability"):
-            raise SystemExit(f"--walk-start-probability: only standing starts from walking, not {self.cfg.task}")
-        if hasattr(task, "walk_start_probability"):
+        if not hasattr(task, "walk_start_probability"):
+            for flag, given in (("--walk-start-probability", p_walk > 0.0),
+                                ("--walk-start-bank", bool(self.cfg.walk_start_bank))):
+                if given:
+                    raise SystemExit(f"{flag}: only standing starts from walking, not {self.cfg.task}")
+        else:
             task.walk_start_probability = p_walk
+            task.walk_bank = self._walk_start_bank()
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -326,6 +334,21 @@ class Trainer:
         if p_default is not None:
             task.default_command_probability = p_default
         task.edge_command_probability = p_edge
+
+    def _walk_start_bank(self):
+        """The run's handover bank, or None (a run given one without walk starts is refused when
+        it starts training: a resumed run's probability is only known once it is loaded)."""
+        from sim.handover_bank import HandoverBank, HandoverBankError
+
+        if not self.cfg.walk_start_bank:
+            return None
+        try:
+            bank = HandoverBank.load(self.cfg.walk_start_bank)
+        except HandoverBankError as e:
+            raise SystemExit(f"--walk-start-bank: {e}") from None
+        log.info("walk starts from %s: %d states of %s", self.cfg.walk_start_bank, len(bank),
+                 bank.meta.get("walking_policy"))
+        return bank
 
     def _set_symmetry(self) -> None:
         """rsl_rl's Symmetry extension (the mirror loss) on or off, per cfg and task.
@@ -415,6 +438,9 @@ class Trainer:
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
+        if cfg.walk_start_bank and cfg.walk_start_probability <= 0.0:
+            raise SystemExit("--walk-start-bank: no episode starts from walking; give "
+                             "--walk-start-probability above 0")
         (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
         start_wall = time.time()
@@ -558,6 +584,11 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    help="standing: the probability that an episode starts from the walking reference at a "
                         f"double-support window, as after a walk (fresh runs: {d.walk_start_probability}; "
                         "resumed runs: the run's own)")
+    p.add_argument("--walk-start-bank", default=None, metavar="FILE",
+                   help="standing: start those walk starts from this handover bank (python -m "
+                        "sim.handover_bank), states the walking policy reached, instead of the walking "
+                        "reference's; '' for the reference's (fresh runs: the reference's; resumed runs: "
+                        "the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")

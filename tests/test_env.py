@@ -467,7 +467,8 @@ def test_walk_starts_begin_standing_at_a_walks_double_support_with_its_momentum(
 
     # The handover states lie in double support, a fifth of a gait cycle (the tabulated contact
     # flag is interpolated, so a few right at a window's start read as not yet down).
-    ref = task.walk_handover(np.random.default_rng(0), np.zeros((500, 3)))
+    ref, history = task.walk_handover(np.random.default_rng(0), np.zeros((500, 3)))
+    assert history is None  # the reference has no actions: the start pose counts as held
     assert np.mean(ref.contact.all(axis=1)) > 0.95
 
 

@@ -152,7 +152,7 @@ class PuppetEnv:
         frame = np.zeros((n, 3))
         frame[:, 2] = rng.uniform(-np.pi, np.pi, n)
         self.path_frame[ids] = frame
-        ref = task.start_reference(rng, frame, self.phase[ids], self.command[ids])
+        ref, history = task.start_state(rng, frame, self.phase[ids], self.command[ids])
         q = np.clip(ref.q + rng.normal(0, self.cfg.init_joint_noise, ref.q.shape), ROBOT.lower, ROBOT.upper)
         qpos = ref.qpos(self.model.qpos0, self.index.qpos)
         qpos[:, self.index.qpos] = q
@@ -167,10 +167,15 @@ class PuppetEnv:
             self.physics.models[i].dof_armature[self.index.qvel] = self.actuators.armature[i]
         if self.disturbances:
             self.disturbances.reset(ids)
-        self.lowlevel.reset(q, ids)
         held = target_to_action(q)
-        self.action_prev1[ids] = held
-        self.action_prev2[ids] = held
+        prev1, prev2, target = held, held, q
+        if history is not None:  # a policy was running: its last actions and its last target
+            given = np.isfinite(history[:, 0, :1])
+            prev1, prev2 = np.where(given, history[:, 0], held), np.where(given, history[:, 1], held)
+            target = np.where(given, action_to_target(prev1), q)
+        self.lowlevel.reset(target, ids)
+        self.action_prev1[ids] = prev1
+        self.action_prev2[ids] = prev2
         self.q_measured[ids] = q
         self.tau[ids] = 0.0
         self.episode_length[ids] = 0
@@ -214,7 +219,7 @@ class PuppetEnv:
         ref, _ = self.task.reference(self.path_frame, self.phase, self.command)
         self.ref = ref
         pos, quat, linvel, angvel = self.torso()
-        contact = np.stack([ph.sensor("left_foot_touch")[:, 0], ph.sensor("right_foot_touch")[:, 0]], 1) > 0
+        contact = self.foot_contact()
         reward, terms = weighted_reward(RewardInputs(
             pos, quat, linvel, angvel, self.q, self.qdot, qddot, self.tau, contact,
             a, self.action_prev1, self.action_prev2, ref, self.phase), self.task.boosts, clip_negative=False)
@@ -259,17 +264,24 @@ class PuppetEnv:
         self._move_commands()
         pos, quat, _, _ = self.torso()
         kind, task = self.task.kind, self.task
-        feet = None
-        if kind == "perpetual":
-            feet_xy = np.stack([self.physics.sensor("left_foot_pos")[:, :2],
-                                self.physics.sensor("right_foot_pos")[:, :2]], axis=1)
-            feet_yaw = np.stack([yaw_of(self.physics.sensor("left_foot_quat")),
-                                 yaw_of(self.physics.sensor("right_foot_quat"))], axis=1)
-            feet = pf.feet_frame(feet_xy, feet_yaw)
+        feet = self.feet_frame() if kind == "perpetual" else None
         self.path_frame, self.phase = pf.advance(
             kind, self.path_frame, self.phase, self.command, DT, torso_xy=pos[:, :2], torso_yaw=yaw_of(quat),
             feet=feet, phase_rate=task.phase_rate(self.command) if kind == "periodic" else None,
             duration=task.duration if kind == "episodic" else None)
+
+    def feet_frame(self) -> np.ndarray:
+        """(N, 3) the frame at the mean position and heading of the feet (standing's path frame
+        converges to it)."""
+        sensor = self.physics.sensor
+        feet_xy = np.stack([sensor("left_foot_pos")[:, :2], sensor("right_foot_pos")[:, :2]], axis=1)
+        feet_yaw = np.stack([yaw_of(sensor("left_foot_quat")), yaw_of(sensor("right_foot_quat"))], axis=1)
+        return pf.feet_frame(feet_xy, feet_yaw)
+
+    def foot_contact(self) -> np.ndarray:
+        """(N, 2) bool, left and right foot touching."""
+        sensor = self.physics.sensor
+        return np.stack([sensor("left_foot_touch")[:, 0], sensor("right_foot_touch")[:, 0]], 1) > 0
 
     # -- observations -----------------------------------------------------------------------
     def observations(self) -> tuple[np.ndarray, np.ndarray]:

@@ -38,9 +38,11 @@ def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float,
 class Task:
     """What the three motion types share: an episode starts from the task's own reference."""
 
-    def start_reference(self, rng, frame, phase, command):
-        """The reference state an episode starts from (reference state initialisation)."""
-        return self.reference(frame, phase, command)[0]
+    def start_state(self, rng, frame, phase, command):
+        """The state an episode starts from (reference state initialisation): a RefState and
+        the two previous actions (N, 2, J), or None where the start pose counts as held (rows
+        of NaN: those rows)."""
+        return self.reference(frame, phase, command)[0], None
 
 
 class StandTask(Task):
@@ -49,7 +51,8 @@ class StandTask(Task):
     With probability ``walk_start_probability`` an episode starts instead from the walking
     reference at the start of a double-support window, at a random walking command: the state
     the switcher hands standing over in when a walk ends (puppet.onboard.switcher). Standing
-    that only ever starts at rest meets that momentum first in use.
+    that only ever starts at rest meets that momentum first in use. With a ``walk_bank``
+    (sim.handover_bank) those starts are states the walking policy itself reached there.
     """
 
     kind = "perpetual"
@@ -60,6 +63,7 @@ class StandTask(Task):
     default_command_probability = 0.3  # per entry (training's --default-command-probability)
     edge_command_probability = 0.0  # per entry (training's --edge-command-probability)
     walk_start_probability = 0.0  # per episode (training's --walk-start-probability)
+    walk_bank = None  # a HandoverBank (training's --walk-start-bank)
 
     def __init__(self):
         from sim.reference.standing import StandingReference
@@ -67,18 +71,27 @@ class StandTask(Task):
         self.generator = StandingReference()
         self._walking = None  # the walking reference, built on the first walk start
 
-    def start_reference(self, rng, frame, phase, command):
-        ref = super().start_reference(rng, frame, phase, command)
+    def start_state(self, rng, frame, phase, command):
+        ref, _ = super().start_state(rng, frame, phase, command)
         if self.walk_start_probability <= 0.0:  # no extra draws: a run without keeps its sequence
-            return ref
+            return ref, None
         moving = rng.random(len(ref)) < self.walk_start_probability
         if not moving.any():
-            return ref
-        return ref.where(moving, self.walk_handover(rng, frame[moving]))
+            return ref, None
+        walk, walk_history = self.walk_handover(rng, frame[moving])
+        history = None
+        if walk_history is not None:
+            history = np.full((len(ref), *walk_history.shape[1:]), np.nan)
+            history[moving] = walk_history
+        return ref.where(moving, walk), history
 
     def walk_handover(self, rng, frame):
-        """Walking reference states in ``frame`` (N, 3) where the switcher leaves a walk: within
-        one policy period of a double-support window's start, at random walking commands."""
+        """States in ``frame`` (N, 3) where the switcher leaves a walk, and the walking policy's
+        two last actions there: the bank's, or else the walking reference's within one policy
+        period of a double-support window's start at random walking commands, without actions
+        (None)."""
+        if self.walk_bank is not None:
+            return self.walk_bank.sample(rng, frame)
         if self._walking is None:
             from sim.reference.walking import WalkingReference
 
@@ -89,7 +102,7 @@ class StandTask(Task):
         # The switcher checks once per tick, so it switches within a tick's phase advance.
         into = rng.random(n) * np.minimum(walk.phase_rate(cmd) * POLICY_DT, end - start)
         phase = (start + into) % 1.0
-        return walk.evaluate(frame, phase, cmd)[0]
+        return walk.evaluate(frame, phase, cmd)[0], None
 
     def sample_commands(self, rng, n):
         return _uniform_commands(StandCommand, rng, n, self.default_command_probability,

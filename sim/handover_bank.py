@@ -1,0 +1,218 @@
+"""States the walking policy hands standing over in, recorded once, for standing's walk starts.
+
+The switcher (puppet.onboard.switcher) leaves a walk when the walking phase enters a
+double-support window, and standing takes over from whatever state the *walking policy* has
+reached there: its real foot placement, its momentum, its lean. The walking reference's
+double-support states (StandTask's other walk start) have the reference's momentum but its
+ideal feet. This module runs the walking policy file in the training environment of walking
+(its randomisation, no random pushes, commands over their full ranges) and records the state at
+each window's first tick after ``min_walk_seconds`` of walking, in the coordinates of the feet
+frame there; a standing episode then starts from one of them, placed on its own path frame.
+
+    python -m sim.handover_bank policies/preliminary/walking.onnx --out policies/checkpoints/standing/handover_bank.npz
+
+The file (numpy .npz) holds the RefState fields, the walking policy's two last actions (the
+standing policy's first observation holds them, and the low-level control ramps on from the
+last), the walking command at each handover, and a JSON ``meta`` entry: robot hash, walking policy file and provenance, seed, walk time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import zipfile
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from puppet.control.commands import WalkCommand
+from puppet.control.rotations import quat_from_yaw, quat_mul, rotate
+from puppet.robot import POLICY_DT, ROBOT
+from sim.reference.state import RefState
+
+log = logging.getLogger("sim.handover_bank")
+FORMAT_VERSION = 1
+
+
+class HandoverBankError(ValueError):
+    """A bank file that cannot be used: file, field and reason."""
+
+    def __init__(self, path, field_name: str, reason: str):
+        super().__init__(f"{path}: {field_name}: {reason}")
+
+
+def _field_widths() -> dict[str, int]:
+    J = ROBOT.num_joints
+    return {"torso_pos": 3, "torso_quat": 4, "torso_linvel": 3, "torso_angvel": 3, "q": J, "qdot": J,
+            "contact": 2}
+
+
+def to_frame(state: RefState, frame: np.ndarray) -> RefState:
+    """``state`` (world coordinates) expressed in ``frame`` (N, 3) = (x, y, yaw)."""
+    undo = quat_from_yaw(-frame[:, 2])
+    pos = state.torso_pos.copy()
+    pos[:, :2] -= frame[:, :2]
+    return RefState(rotate(undo, pos), quat_mul(undo, state.torso_quat), rotate(undo, state.torso_linvel),
+                    rotate(undo, state.torso_angvel), state.q, state.qdot, state.contact)
+
+
+def from_frame(local: RefState, frame: np.ndarray) -> RefState:
+    """The inverse of ``to_frame``: ``local`` placed on ``frame`` (N, 3)."""
+    turn = quat_from_yaw(frame[:, 2])
+    pos = rotate(turn, local.torso_pos)
+    pos[:, :2] += frame[:, :2]
+    return RefState(pos, quat_mul(turn, local.torso_quat), rotate(turn, local.torso_linvel),
+                    rotate(turn, local.torso_angvel), local.q, local.qdot, local.contact)
+
+
+@dataclass
+class HandoverBank:
+    """N handover states in the coordinates of the feet frame at the handover."""
+
+    states: RefState
+    actions: np.ndarray  # (N, 2, J) the walking policy's last and second-last action
+    command: np.ndarray  # (N, C) the walking command at each handover
+    meta: dict
+
+    def __len__(self) -> int:
+        return len(self.states)
+
+    def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, np.ndarray]:
+        """One state per row of ``frame`` (N, 3), drawn uniformly, placed on that frame, and
+        its action history (N, 2, J)."""
+        idx = rng.integers(0, len(self), len(frame))
+        return from_frame(self.states.take(idx), frame), self.actions[idx]
+
+    def save(self, path: Path | str) -> None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # float32: the file is committed beside the checkpoint, and the states start episodes
+        # that add joint noise of 0.03 rad anyway.
+        arrays = {f.name: getattr(self.states, f.name).astype(bool if f.name == "contact" else np.float32)
+                  for f in fields(RefState)}
+        tmp = path.with_name(path.name + ".tmp.npz")
+        np.savez_compressed(tmp, **arrays, action_prev1=self.actions[:, 0].astype(np.float32),
+                            action_prev2=self.actions[:, 1].astype(np.float32),
+                            command=self.command.astype(np.float32), meta=np.array(json.dumps(self.meta)))
+        tmp.replace(path)  # a reader never sees half a file
+
+    @classmethod
+    def load(cls, path: Path | str) -> "HandoverBank":
+        """Read and check a bank file; raises HandoverBankError (file, field, reason)."""
+        path = Path(path)
+        if not path.is_file():
+            raise HandoverBankError(path, "file", "not found")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                arrays = {k: data[k] for k in data.files}
+        except (OSError, ValueError, zipfile.BadZipFile) as e:
+            raise HandoverBankError(path, "file", f"not a handover bank (.npz): {e}") from None
+        try:
+            meta = json.loads(str(arrays.pop("meta")))
+        except KeyError:
+            raise HandoverBankError(path, "meta", "missing") from None
+        except json.JSONDecodeError as e:
+            raise HandoverBankError(path, "meta", f"not JSON: {e}") from None
+        if not isinstance(meta, dict):
+            raise HandoverBankError(path, "meta", "must be a JSON object")
+        if meta.get("format_version") != FORMAT_VERSION:
+            raise HandoverBankError(path, "meta.format_version",
+                                    f"{meta.get('format_version')!r}, this code reads {FORMAT_VERSION}")
+        if meta.get("robot_hash") != ROBOT.hash():
+            raise HandoverBankError(path, "meta.robot_hash", f"{meta.get('robot_hash')!r}, this robot is "
+                                    f"{ROBOT.hash()!r} (record the bank again for this robot)")
+        J = ROBOT.num_joints
+        widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "command": len(WalkCommand.names())}
+        n = None
+        for name, width in widths.items():
+            if name not in arrays:
+                raise HandoverBankError(path, name, "missing")
+            a = arrays[name]
+            if a.ndim != 2 or a.shape[1] != width or a.shape[0] == 0:
+                raise HandoverBankError(path, name, f"shape {a.shape}, expected (N, {width}) with N > 0")
+            n = a.shape[0] if n is None else n
+            if a.shape[0] != n:
+                raise HandoverBankError(path, name, f"{a.shape[0]} rows, the other fields {n}")
+            if name != "contact" and not np.isfinite(a).all():
+                raise HandoverBankError(path, name, "non-finite values")
+        states = RefState(**{k: (arrays[k].astype(bool) if k == "contact" else arrays[k].astype(float))
+                             for k in _field_widths()})
+        actions = np.stack([arrays["action_prev1"], arrays["action_prev2"]], axis=1).astype(float)
+        return cls(states, actions, arrays["command"].astype(float), meta)
+
+
+def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_envs: int = 128,
+           min_walk_seconds: float = 2.0, num_threads: int = 2) -> HandoverBank:
+    """Walk the policy at ``policy_path`` in walking's training environment and record
+    ``states`` handover states (see the module docstring)."""
+    from puppet.policy.policy import Policy
+    from sim.envs.env import EnvConfig, PuppetEnv
+    from sim.envs.tasks import WalkTask
+
+    policy = Policy(policy_path)  # checks the file and its robot
+    if policy.kind != "periodic":
+        raise ValueError(f"{policy_path}: a {policy.kind} policy; the bank needs the walking policy")
+    timing = policy.metadata.walk
+    env = PuppetEnv(WalkTask(), EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads,
+                                          disturbances=False))
+    session, name = policy.session, policy.session.get_inputs()[0].name
+    min_steps = int(round(min_walk_seconds / POLICY_DT))
+
+    def in_window(phase):
+        p = phase % 1.0
+        return np.any([(a <= p) & (p < b) for a, b in timing.double_support], axis=0)
+
+    was_in = in_window(env.phase)
+    obs = env.observations()[0]
+    local, actions, commands, got, ticks = [], [], [], 0, 0
+    while got < states:
+        a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
+        (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
+        ticks += 1
+        now_in = in_window(env.phase)
+        ids = np.nonzero(now_in & ~was_in & (env.episode_length >= min_steps))[0]
+        was_in = now_in
+        if ids.size:
+            pos, quat, linvel, angvel = (x[ids] for x in env.torso())
+            world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
+                             env.foot_contact()[ids])
+            local.append(to_frame(world, env.feet_frame()[ids]))
+            actions.append(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1))
+            commands.append(env.command[ids].copy())
+            got += ids.size
+        if ticks % 250 == 0:
+            log.info("%.0f s walked per robot, %d of %d handover states", ticks * POLICY_DT, got, states)
+    env.close()
+    meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "walking_policy": str(policy_path),
+            "walking_provenance": policy.metadata.provenance, "seed": seed, "num_envs": num_envs,
+            "min_walk_seconds": min_walk_seconds}
+    return HandoverBank(RefState.concatenate(local).take(slice(0, states)),
+                        np.concatenate(actions)[:states], np.concatenate(commands)[:states], meta)
+
+
+def main(argv=None) -> None:
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    p = argparse.ArgumentParser(prog="python -m sim.handover_bank", description=__doc__.split("\n\n")[0])
+    p.add_argument("policy", help="the walking policy file (.onnx)")
+    p.add_argument("--out", required=True, help="the bank file to write (.npz)")
+    p.add_argument("--states", type=int, default=4096, help="handover states to record (default 4096)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--num-envs", type=int, default=128)
+    p.add_argument("--min-walk-seconds", type=float, default=2.0,
+                   help="walking time before a window counts as a handover (default 2)")
+    p.add_argument("--threads", type=int, default=2)
+    a = p.parse_args(argv)
+    if a.states < 1 or a.num_envs < 1 or a.min_walk_seconds < 0:
+        p.error("--states and --num-envs must be at least 1, --min-walk-seconds at least 0")
+    bank = record(a.policy, a.states, seed=a.seed, num_envs=a.num_envs, min_walk_seconds=a.min_walk_seconds,
+                  num_threads=a.threads)
+    bank.save(a.out)
+    speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)
+    log.info("wrote %s: %d states, torso speed median %.2f m/s (90th percentile %.2f)", a.out, len(bank),
+             np.median(speed), np.percentile(speed, 90))
+
+
+if __name__ == "__main__":
+    main()
