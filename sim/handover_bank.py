@@ -12,8 +12,9 @@ frame there; a standing episode then starts from one of them, placed on its own 
     python -m sim.handover_bank policies/preliminary/walking.onnx --out policies/checkpoints/standing/handover_bank.npz
 
 The file (numpy .npz) holds the RefState fields, the walking policy's two last actions (the
-standing policy's first observation holds them, and the low-level control ramps on from the
-last), the walking command at each handover, and a JSON ``meta`` entry: robot hash, walking policy file and provenance, seed, walk time.
+standing policy's first observation holds them) and the low-level filter's state (the
+runtime's control runs on through a switch, so the setpoints go on from the walk's), the
+walking command at each handover, and a JSON ``meta`` entry: robot hash, walking policy file and provenance, seed, walk time.
 """
 
 from __future__ import annotations
@@ -68,22 +69,49 @@ def from_frame(local: RefState, frame: np.ndarray) -> RefState:
 
 
 @dataclass
+class ControlHistory:
+    """Where another policy's control left off, per row: its last and second-last action
+    (N, 2, J) and the low-level filter's state (z1, z2) (N, 2, J) at the end of its last tick.
+    A row of NaN: none (the start pose counts as held)."""
+
+    actions: np.ndarray
+    filter_state: np.ndarray
+
+    @classmethod
+    def unset(cls, n: int) -> "ControlHistory":
+        J = ROBOT.num_joints
+        return cls(np.full((n, 2, J), np.nan), np.full((n, 2, J), np.nan))
+
+    def given(self) -> np.ndarray:
+        """(N,) bool, the rows that hold a history."""
+        return np.isfinite(self.actions[:, 0, 0])
+
+    def take(self, idx) -> "ControlHistory":
+        return ControlHistory(self.actions[idx], self.filter_state[idx])
+
+    def put(self, mask: np.ndarray, other: "ControlHistory") -> None:
+        """Rows at boolean ``mask`` replaced, in order, by ``other``'s (in place)."""
+        self.actions[mask] = other.actions
+        self.filter_state[mask] = other.filter_state
+
+
+@dataclass
 class HandoverBank:
     """N handover states in the coordinates of the feet frame at the handover."""
 
     states: RefState
-    actions: np.ndarray  # (N, 2, J) the walking policy's last and second-last action
+    history: ControlHistory  # the walking policy's last actions and the low-level filter's state
     command: np.ndarray  # (N, C) the walking command at each handover
     meta: dict
 
     def __len__(self) -> int:
         return len(self.states)
 
-    def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, np.ndarray]:
+    def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, ControlHistory]:
         """One state per row of ``frame`` (N, 3), drawn uniformly, placed on that frame, and
-        its action history (N, 2, J)."""
+        its control history."""
         idx = rng.integers(0, len(self), len(frame))
-        return from_frame(self.states.take(idx), frame), self.actions[idx]
+        return from_frame(self.states.take(idx), frame), self.history.take(idx)
 
     def save(self, path: Path | str) -> None:
         path = Path(path)
@@ -93,9 +121,12 @@ class HandoverBank:
         arrays = {f.name: getattr(self.states, f.name).astype(bool if f.name == "contact" else np.float32)
                   for f in fields(RefState)}
         tmp = path.with_name(path.name + ".tmp.npz")
-        np.savez_compressed(tmp, **arrays, action_prev1=self.actions[:, 0].astype(np.float32),
-                            action_prev2=self.actions[:, 1].astype(np.float32),
-                            command=self.command.astype(np.float32), meta=np.array(json.dumps(self.meta)))
+        h = self.history
+        arrays |= {name: a.astype(np.float32) for name, a in (
+            ("action_prev1", h.actions[:, 0]), ("action_prev2", h.actions[:, 1]),
+            ("filter_z1", h.filter_state[:, 0]), ("filter_z2", h.filter_state[:, 1]))}
+        np.savez_compressed(tmp, **arrays, command=self.command.astype(np.float32),
+                            meta=np.array(json.dumps(self.meta)))
         tmp.replace(path)  # a reader never sees half a file
 
     @classmethod
@@ -105,7 +136,10 @@ class HandoverBank:
         if not path.is_file():
             raise HandoverBankError(path, "file", "not found")
         try:
-            with np.load(path, allow_pickle=False) as data:
+            data = np.load(path, allow_pickle=False)
+            if not isinstance(data, np.lib.npyio.NpzFile):  # a bare .npy array
+                raise ValueError("one array, not an archive of fields")
+            with data:
                 arrays = {k: data[k] for k in data.files}
         except (OSError, ValueError, zipfile.BadZipFile) as e:
             raise HandoverBankError(path, "file", f"not a handover bank (.npz): {e}") from None
@@ -124,7 +158,8 @@ class HandoverBank:
             raise HandoverBankError(path, "meta.robot_hash", f"{meta.get('robot_hash')!r}, this robot is "
                                     f"{ROBOT.hash()!r} (record the bank again for this robot)")
         J = ROBOT.num_joints
-        widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "command": len(WalkCommand.names())}
+        widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "filter_z1": J, "filter_z2": J,
+                  "command": len(WalkCommand.names())}
         n = None
         for name, width in widths.items():
             if name not in arrays:
@@ -135,12 +170,20 @@ class HandoverBank:
             n = a.shape[0] if n is None else n
             if a.shape[0] != n:
                 raise HandoverBankError(path, name, f"{a.shape[0]} rows, the other fields {n}")
+            kinds = "b" if name == "contact" else "fi"
+            if a.dtype.kind not in kinds:
+                raise HandoverBankError(path, name, f"dtype {a.dtype}, expected "
+                                        f"{'bool' if name == 'contact' else 'numbers'}")
             if name != "contact" and not np.isfinite(a).all():
                 raise HandoverBankError(path, name, "non-finite values")
-        states = RefState(**{k: (arrays[k].astype(bool) if k == "contact" else arrays[k].astype(float))
-                             for k in _field_widths()})
-        actions = np.stack([arrays["action_prev1"], arrays["action_prev2"]], axis=1).astype(float)
-        return cls(states, actions, arrays["command"].astype(float), meta)
+        norm = np.linalg.norm(arrays["torso_quat"], axis=1)
+        if np.abs(norm - 1.0).max() > 1e-3:
+            raise HandoverBankError(path, "torso_quat", f"not unit quaternions (norms {norm.min():.3g} to "
+                                    f"{norm.max():.3g})")
+        states = RefState(**{k: arrays[k].astype(bool if k == "contact" else float) for k in _field_widths()})
+        history = ControlHistory(*(np.stack([arrays[a], arrays[b]], axis=1).astype(float) for a, b in
+                                   (("action_prev1", "action_prev2"), ("filter_z1", "filter_z2"))))
+        return cls(states, history, arrays["command"].astype(float), meta)
 
 
 def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_envs: int = 128,
@@ -158,7 +201,9 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
     env = PuppetEnv(WalkTask(), EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads,
                                           disturbances=False))
     session, name = policy.session, policy.session.get_inputs()[0].name
-    min_steps = int(round(min_walk_seconds / POLICY_DT))
+    # At least one tick: a robot reset in this tick starts at the reference, not the policy's.
+    min_steps = max(1, int(round(min_walk_seconds / POLICY_DT)))
+    max_ticks = min_steps + int(round(600.0 / POLICY_DT))
 
     def in_window(phase):
         p = phase % 1.0
@@ -166,8 +211,11 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
 
     was_in = in_window(env.phase)
     obs = env.observations()[0]
-    local, actions, commands, got, ticks = [], [], [], 0, 0
+    local, history, commands, got, ticks = [], [], [], 0, 0
     while got < states:
+        if ticks >= max_ticks:
+            raise RuntimeError(f"{policy_path}: {got} of {states} handover states after "
+                               f"{ticks * POLICY_DT:.0f} s; does the policy walk {min_walk_seconds} s?")
         a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
         (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
         ticks += 1
@@ -179,7 +227,9 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
             world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
                              env.foot_contact()[ids])
             local.append(to_frame(world, env.feet_frame()[ids]))
-            actions.append(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1))
+            f = env.lowlevel.filter
+            history.append(ControlHistory(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1),
+                                          np.stack([f.z1[ids], f.z2[ids]], axis=1)))
             commands.append(env.command[ids].copy())
             got += ids.size
         if ticks % 250 == 0:
@@ -189,7 +239,9 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
             "walking_provenance": policy.metadata.provenance, "seed": seed, "num_envs": num_envs,
             "min_walk_seconds": min_walk_seconds}
     return HandoverBank(RefState.concatenate(local).take(slice(0, states)),
-                        np.concatenate(actions)[:states], np.concatenate(commands)[:states], meta)
+                        ControlHistory(*(np.concatenate([getattr(h, k) for h in history])[:states]
+                                         for k in ("actions", "filter_state"))),
+                        np.concatenate(commands)[:states], meta)
 
 
 def main(argv=None) -> None:

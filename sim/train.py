@@ -439,8 +439,8 @@ class Trainer:
     def train(self) -> None:
         cfg = self.cfg
         if cfg.walk_start_bank and cfg.walk_start_probability <= 0.0:
-            raise SystemExit("--walk-start-bank: no episode starts from walking; give "
-                             "--walk-start-probability above 0")
+            raise SystemExit(f"--walk-start-bank {cfg.walk_start_bank}: no episode starts from walking; give "
+                             "--walk-start-probability above 0, or --walk-start-bank '' to drop the bank")
         (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
         start_wall = time.time()

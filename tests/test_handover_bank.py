@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from puppet.control.commands import WalkCommand
-from puppet.control.lowlevel import action_to_target, target_to_action
+from puppet.control.lowlevel import LowPassFilter, action_to_target, target_to_action
 from puppet.control.rotations import quat_from_yaw, quat_mul
 from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
@@ -82,11 +82,20 @@ def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks
     bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)  # as the reset clips
     rows = [int(np.argmin(np.abs(bank_q - q).max(axis=1))) for q in env.q]
     np.testing.assert_allclose(bank_q[rows], env.q, atol=1e-9)
-    # The walking policy's last actions are the history, and the hold starts at its last target.
-    np.testing.assert_allclose(env.action_prev1, bank.actions[rows, 0])
-    np.testing.assert_allclose(env.action_prev2, bank.actions[rows, 1])
-    np.testing.assert_allclose(env.lowlevel.current, action_to_target(bank.actions[rows, 0]))
+    # The walking policy's last actions are the history, and the low-level control goes on from
+    # its last target with the filter where the walk left it.
+    h = bank.history
+    np.testing.assert_allclose(env.action_prev1, h.actions[rows, 0])
+    np.testing.assert_allclose(env.action_prev2, h.actions[rows, 1])
+    np.testing.assert_allclose(env.lowlevel.current, action_to_target(h.actions[rows, 0]))
+    np.testing.assert_allclose(env.lowlevel.filter.z1, h.filter_state[rows, 0])
+    np.testing.assert_allclose(env.lowlevel.filter.z2, h.filter_state[rows, 1])
     assert np.abs(env.action_prev1 - target_to_action(env.q)).max() > 0.1  # not a held pose
+    # The filter is mid-motion: its next output is not its input settled.
+    settled = LowPassFilter(env.lowlevel.current.shape)
+    settled.reset(env.lowlevel.current)
+    moving = env.lowlevel.filter
+    assert np.abs(settled.z1 - moving.z1).max() > 1e-3
     _, _, linvel, _ = env.torso()
     assert np.median(np.linalg.norm(linvel[:, :2], axis=1)) > 0.1
     env.close()
@@ -115,11 +124,19 @@ def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_f
         "q: non-finite": dict(q=np.where(np.arange(q.size).reshape(q.shape) == 7, np.nan, q)),
         "meta.robot_hash": dict(meta=np.array(json.dumps({**meta, "robot_hash": "0" * 16}))),
         "meta: not JSON": dict(meta=np.array("{")),
+        "filter_z1: missing": dict(filter_z1=None),
+        "command: dtype <U1, expected numbers": dict(command=np.full((48, 7), "x")),
+        "contact: dtype float64, expected bool": dict(contact=np.zeros((48, 2))),
+        "torso_quat: not unit quaternions": dict(torso_quat=np.zeros((48, 4))),
     }
     for expected, change in cases.items():
         with pytest.raises(HandoverBankError, match=re.escape(expected)) as e:
             HandoverBank.load(_broken(bank_file, tmp_path, **change))
         assert "broken.npz" in str(e.value)
+    np.save(tmp_path / "array.npy", np.zeros(3))
+    (tmp_path / "array.npy").rename(tmp_path / "array.npz")
+    with pytest.raises(HandoverBankError, match="array.npz: file: not a handover bank"):
+        HandoverBank.load(tmp_path / "array.npz")
     (tmp_path / "junk.npz").write_text("not a zip")
     with pytest.raises(HandoverBankError, match="junk.npz: file: not a handover bank"):
         HandoverBank.load(tmp_path / "junk.npz")

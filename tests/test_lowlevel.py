@@ -66,3 +66,30 @@ def test_action_transform_maps_zero_to_nominal_and_one_to_the_range():
     np.testing.assert_allclose(action_to_target(np.ones(ROBOT.num_joints)) - ROBOT.nominal, ROBOT.action_scale)
     a = np.linspace(-1, 1, ROBOT.num_joints)
     np.testing.assert_allclose(target_to_action(action_to_target(a)), a)
+
+
+
+def test_a_restored_controller_goes_on_exactly_as_the_one_it_was_taken_from():
+    rng = np.random.default_rng(5)
+    J, q = ROBOT.num_joints, np.zeros((3, ROBOT.num_joints))
+    running = LowLevelController(3)
+    for _ in range(4):  # a few ticks of moving targets: the filter is mid-motion
+        running.set_target(action_to_target(rng.normal(0, 0.5, (3, J))))
+        for _ in range(SUBSTEPS):
+            running.setpoint(q)
+    restored, settled = LowLevelController(5), LowLevelController(3)
+    ids = np.array([4, 1, 2])
+    restored.restore(ids, running.current, running.filter.z1, running.filter.z2)
+    settled.reset(running.current)  # what a reset there would do instead
+    nxt = action_to_target(rng.normal(0, 0.5, (3, J)))
+    for c in (running, settled):
+        c.set_target(nxt)
+    targets = restored.current.copy()
+    targets[ids] = nxt
+    restored.set_target(targets)
+    gap = 0.0
+    for _ in range(SUBSTEPS):
+        expected = running.setpoint(q)
+        np.testing.assert_allclose(restored.setpoint(np.zeros((5, J)))[ids], expected, atol=1e-12)
+        gap = max(gap, np.abs(settled.setpoint(q) - expected).max())
+    assert gap > 1e-3  # the filter state matters

@@ -86,6 +86,16 @@ class LowLevelController:
         self.filter.reset(self.current[ids], ids)
         self.substep[ids] = 0
 
+    def restore(self, ids: np.ndarray, target: np.ndarray, filter_z1: np.ndarray, filter_z2: np.ndarray) -> None:
+        """Continue, for ``ids``, a controller that held ``target`` (N, J) at the end of a tick,
+        its filter state (``filter_z1``, ``filter_z2``) mid-motion (the training environment
+        starting where another policy's control left off)."""
+        self.previous[ids] = target
+        self.current[ids] = target
+        self.filter.z1[ids] = filter_z1
+        self.filter.z2[ids] = filter_z2
+        self.substep[ids] = SUBSTEPS
+
     def set_target(self, target: np.ndarray) -> None:
         """A new policy target; the hold ramps from the last target to this one."""
         self.previous = self.current

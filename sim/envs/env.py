@@ -167,15 +167,15 @@ class PuppetEnv:
             self.physics.models[i].dof_armature[self.index.qvel] = self.actuators.armature[i]
         if self.disturbances:
             self.disturbances.reset(ids)
+        self.lowlevel.reset(q, ids)
         held = target_to_action(q)
-        prev1, prev2, target = held, held, q
-        if history is not None:  # a policy was running: its last actions and its last target
-            given = np.isfinite(history[:, 0, :1])
-            prev1, prev2 = np.where(given, history[:, 0], held), np.where(given, history[:, 1], held)
-            target = np.where(given, action_to_target(prev1), q)
-        self.lowlevel.reset(target, ids)
-        self.action_prev1[ids] = prev1
-        self.action_prev2[ids] = prev2
+        self.action_prev1[ids] = held
+        self.action_prev2[ids] = held
+        if history is not None:  # another policy was running: go on from its control
+            given = history.given()
+            h, g = history.take(given), ids[given]
+            self.action_prev1[g], self.action_prev2[g] = h.actions[:, 0], h.actions[:, 1]
+            self.lowlevel.restore(g, action_to_target(h.actions[:, 0]), h.filter_state[:, 0], h.filter_state[:, 1])
         self.q_measured[ids] = q
         self.tau[ids] = 0.0
         self.episode_length[ids] = 0

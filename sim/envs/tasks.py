@@ -39,9 +39,8 @@ class Task:
     """What the three motion types share: an episode starts from the task's own reference."""
 
     def start_state(self, rng, frame, phase, command):
-        """The state an episode starts from (reference state initialisation): a RefState and
-        the two previous actions (N, 2, J), or None where the start pose counts as held (rows
-        of NaN: those rows)."""
+        """The state an episode starts from (reference state initialisation): a RefState and a
+        sim.handover_bank.ControlHistory, or None where the start pose counts as held."""
         return self.reference(frame, phase, command)[0], None
 
 
@@ -81,15 +80,17 @@ class StandTask(Task):
         walk, walk_history = self.walk_handover(rng, frame[moving])
         history = None
         if walk_history is not None:
-            history = np.full((len(ref), *walk_history.shape[1:]), np.nan)
-            history[moving] = walk_history
+            from sim.handover_bank import ControlHistory
+
+            history = ControlHistory.unset(len(ref))
+            history.put(moving, walk_history)
         return ref.where(moving, walk), history
 
     def walk_handover(self, rng, frame):
         """States in ``frame`` (N, 3) where the switcher leaves a walk, and the walking policy's
-        two last actions there: the bank's, or else the walking reference's within one policy
-        period of a double-support window's start at random walking commands, without actions
-        (None)."""
+        control history there: the bank's, or else the walking reference's within one policy
+        period of a double-support window's start at random walking commands, without a
+        history (None)."""
         if self.walk_bank is not None:
             return self.walk_bank.sample(rng, frame)
         if self._walking is None:
