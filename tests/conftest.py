@@ -25,3 +25,16 @@ def no_gc_pauses():
         yield
     finally:
         gc.enable()
+
+
+@pytest.fixture(autouse=True)
+def subnormal_floats_restored():
+    """sim.train's Trainer turns on flushing subnormal floats to zero for the whole process (CPU
+    arithmetic on them is many times slower). Turned off again after each test: with it on, the
+    smallest subnormal compares equal to zero and hypothesis's float strategies fail."""
+    yield
+    import sys
+
+    torch = sys.modules.get("torch")
+    if torch is not None:
+        torch.set_flush_denormal(False)
