@@ -204,12 +204,7 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
     # At least one tick: a robot reset in this tick starts at the reference, not the policy's.
     min_steps = max(1, int(round(min_walk_seconds / POLICY_DT)))
     max_ticks = min_steps + int(round(600.0 / POLICY_DT))
-
-    def in_window(phase):
-        p = phase % 1.0
-        return np.any([(a <= p) & (p < b) for a, b in timing.double_support], axis=0)
-
-    was_in = in_window(env.phase)
+    was_in = timing.in_double_support(env.phase)
     obs = env.observations()[0]
     local, history, commands, got, ticks = [], [], [], 0, 0
     while got < states:
@@ -219,7 +214,7 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
         a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
         (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
         ticks += 1
-        now_in = in_window(env.phase)
+        now_in = timing.in_double_support(env.phase)
         ids = np.nonzero(now_in & ~was_in & (env.episode_length >= min_steps))[0]
         was_in = now_in
         if ids.size:

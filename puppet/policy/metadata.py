@@ -65,9 +65,13 @@ class WalkTiming:
     left_step_phase: float
     right_step_phase: float
 
-    def in_double_support(self, phase: float) -> bool:
+    def in_double_support(self, phase):
+        """Whether ``phase`` (a float, or an array of them) lies in a double-support window."""
         p = phase % 1.0
-        return any(start <= p < end for start, end in self.double_support)
+        inside = False
+        for start, end in self.double_support:  # & and |: the same for floats and arrays
+            inside = inside | ((start <= p) & (p < end))
+        return inside
 
     def to_metadata(self) -> dict:
         return {"phase_rate": self.phase_rate.to_metadata(),
