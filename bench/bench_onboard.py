@@ -6,8 +6,11 @@
   observation, onnxruntime, 12 low-level setpoints, path frame and phase,
   telemetry, models) against a backend that returns a fixed state, for the
   standing and walking policies; budget 20 ms, target under 2 % (0.4 ms);
-* twin real-time factor: the same loop on the MuJoCo twin (fixed base, so the
-  untrained benchmark policies keep running), simulated clock.
+* twin real-time factor: the same loop on the MuJoCo twin, simulated clock: with
+  the untrained benchmark policies on a fixed base (so that they keep running),
+  and with the trained policies in policies/preliminary on the free robot,
+  standing on the floor and walking, under the small disturbances (contacts
+  and pushes included: what evaluation and the soak run).
 
 Policies are generated at the training network size (3 x 256 ELU) and exported
 with sim.export. Command latency operator -> onboard: run bench/bench_transport.py.
@@ -25,6 +28,7 @@ import torch
 
 from puppet.clock import SimClock
 from puppet.control.commands import ShowCommand, WalkCommand
+from puppet.control.disturbance import SMALL
 from puppet.control.feet import FeetKinematics
 from puppet.control.observation import ObservationLayout
 from puppet.model import load_model
@@ -38,6 +42,8 @@ from puppet.transport.messages import PolicyMsg
 from sim.export import export_module, walk_timing
 from sim.reference.gait import DEFAULT_GAIT, GaitSamples
 from sim.reference.walking import LEFT_STEP_PHASE, RIGHT_STEP_PHASE, WalkingReference
+
+TRAINED = Path(__file__).resolve().parents[1] / "policies" / "preliminary"
 
 
 class FixedBackend(RobotBackend):
@@ -98,6 +104,16 @@ def time_loop(backend, folder: Path, mode: str, ticks: int, feet: FeetKinematics
     return elapsed / ticks
 
 
+def twin_cases(folder: Path):
+    """(label, twin factory, policy folder) for each twin real-time factor measured."""
+    cases = [("untrained policies, fixed base", lambda: MujocoTwin(load_model(fixed_base=True), seed=0),
+              folder)]
+    if (TRAINED / "standing.onnx").exists() and (TRAINED / "walking.onnx").exists():
+        cases.append(("trained policies, free base, small pushes",
+                      lambda: MujocoTwin(seed=0, disturbances=SMALL), TRAINED))
+    return cases
+
+
 def measure(quick: bool = False) -> list:
     """Onboard tick without physics (% of 20 ms), twin real-time factor with each policy and
     onnxruntime inference per policy (for bench/run.py)."""
@@ -123,11 +139,11 @@ def measure(quick: bool = False) -> list:
             t = time_loop(FixedBackend(), folder, mode, ticks, feet)
             out.append(Metric(f"onboard tick without physics, {mode}", 100 * t / 0.02, "% of 20 ms",
                               target=2.0, note=f"{t * 1e3:.3f} ms"))
-        for mode in ("stand", "walk"):
-            twin = MujocoTwin(load_model(fixed_base=True), seed=0)
-            t = time_loop(twin, folder, mode, ticks, feet)
-            out.append(Metric(f"twin real-time factor with the {mode} policy", 0.02 / t, "x",
-                              target=10.0, better="higher", note="headless, fixed base"))
+        for label, make_twin, policies in twin_cases(folder):
+            for mode in ("stand", "walk"):
+                t = time_loop(make_twin(), policies, mode, ticks, feet)
+                out.append(Metric(f"twin real-time factor with the {mode} policy", 0.02 / t, "x",
+                                  target=10.0, better="higher", note=f"headless, {label}"))
     return out
 
 
@@ -144,11 +160,11 @@ def main() -> None:
             t = time_loop(FixedBackend(), folder, mode, args.ticks, feet)
             print(f"tick without physics, {mode}: {t * 1e3:.3f} ms = {100 * t / 0.02:.2f} % "
                   "of the 20 ms budget")
-        for mode in ("stand", "walk"):
-            twin = MujocoTwin(load_model(fixed_base=True), seed=0)
-            t = time_loop(twin, folder, mode, args.ticks, feet)
-            print(f"twin with the {mode} policy: {t * 1e3:.3f} ms per 20 ms tick, "
-                  f"real-time factor {0.02 / t:.1f}")
+        for label, make_twin, policies in twin_cases(folder):
+            for mode in ("stand", "walk"):
+                t = time_loop(make_twin(), policies, mode, args.ticks, feet)
+                print(f"twin with the {mode} policy ({label}): {t * 1e3:.3f} ms per 20 ms tick, "
+                      f"real-time factor {0.02 / t:.1f}")
 
 
 if __name__ == "__main__":
