@@ -221,10 +221,9 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
 
 def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
     """One policy period of a command moving towards ``target`` at the training sweep rate."""
-    from sim.envs.env import EnvConfig
+    from puppet.control.commands import sweep, sweep_step
 
-    step = (ctype.upper() - ctype.lower()) / EnvConfig.command_sweep_seconds * DT
-    return current + np.clip(target - current, -step, step)
+    return sweep(current, target, sweep_step(ctype.lower(), ctype.upper(), DT))
 
 
 def _reference(task: str):

@@ -238,13 +238,13 @@ def test_training_and_runtime_advance_the_walk_phase_with_the_same_table():
 
 def test_commands_sweep_towards_new_targets_at_a_bounded_rate(standing_env):
     env = standing_env
-    from puppet.control.commands import StandCommand
+    from puppet.control.commands import COMMAND_SWEEP_SECONDS, StandCommand
 
     env.command[:] = StandCommand.lower()
     env.command_target[:] = StandCommand.upper()
     env.command_timer[:] = 100.0
     env._advance_task()
-    step = (StandCommand.upper() - StandCommand.lower()) / env.cfg.command_sweep_seconds * 0.02
+    step = (StandCommand.upper() - StandCommand.lower()) / COMMAND_SWEEP_SECONDS * 0.02
     np.testing.assert_allclose(env.command, np.broadcast_to(StandCommand.lower() + step, env.command.shape))
     for _ in range(60):
         env._advance_task()

@@ -1,6 +1,7 @@
 """The policy switcher on the twin (fixed base, so untrained test policies cannot fall):
 turn-side walk start, stop only at double support, episodic to its end then standing,
-continuous action history, path frame carried over, commands clamped."""
+continuous action history, path frame carried over, commands clamped and held to the
+trained rate."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 import pytest
 
 from puppet.clock import SimClock
-from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.feet import FeetKinematics
 from puppet.model import load_model
 from puppet.onboard.loop import OnboardLoop
@@ -163,6 +164,40 @@ def test_commands_are_clamped_to_the_trained_ranges(policies):
     out = clamp_command(stand, bad)
     assert out[StandCommand.names().index("torso_height")] == pytest.approx(0.34)
     assert out[StandCommand.names().index("torso_pitch")] == pytest.approx(0.35)
+
+
+def test_commands_reach_the_policy_at_most_at_the_trained_rate(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    names = StandCommand.names()
+    step = sweep_step(StandCommand.lower(), StandCommand.upper(), 0.02)
+    # A jump (what the engine's head kinematics can send at a joint limit) becomes a sweep.
+    drive(loop, port, 1, mode="stand", stand=StandCommand(torso_height=0.34))
+    start = sw.command().copy()
+    jump = StandCommand(torso_height=0.25, head_yaw=1.2, head_roll=-0.4)
+    seen = []
+    for _ in range(60):
+        drive(loop, port, 1, mode="stand", stand=jump)
+        seen.append(sw.command().copy())
+    seen = np.array(seen)
+    steps = np.abs(np.diff(np.vstack([start, seen]), axis=0))
+    assert (steps <= step * (1 + 1e-6)).all()
+    assert steps[0, names.index("head_yaw")] == pytest.approx(step[names.index("head_yaw")])
+    np.testing.assert_allclose(seen[-1], jump.to_array())  # a full sweep within 1 s
+    # Commands that already sweep at the rate, as training's and the evaluation's do, pass
+    # bit for bit, and a policy switch takes the command of the moment.
+    current, target = seen[-1], StandCommand(torso_height=0.36, head_pitch=0.7).to_array()
+    for _ in range(40):
+        current = sweep(current, target, step)
+        drive(loop, port, 1, mode="stand", stand=StandCommand.from_array(current))
+        assert np.array_equal(sw.command(), current)
+    while sw.mode != "walk":
+        drive(loop, port, 1, mode="walk", walk=WalkCommand(vx=0.7, head_yaw=-1.2))
+    assert sw.command()[WalkCommand.names().index("vx")] == 0.7
+    assert sw.command()[WalkCommand.names().index("head_yaw")] == -1.2
+    drive(loop, port, 1, mode="walk", walk=WalkCommand(vx=-0.5, head_yaw=-1.2))
+    vx_step = sweep_step(WalkCommand.lower(), WalkCommand.upper(), 0.02)[WalkCommand.names().index("vx")]
+    assert sw.command()[WalkCommand.names().index("vx")] == pytest.approx(0.7 - vx_step)
 
 
 def test_missing_mode_is_reported_and_ignored(tmp_path):

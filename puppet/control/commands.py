@@ -4,7 +4,9 @@
 ``ShowCommand`` the show-function command nu. Each declares its ranges: the
 engine clamps to them, the onboard side clamps again (it is the authority),
 the training environments sample uniformly from them and the policy files
-record them.
+record them. Commands also have a rate: in training each field moves towards
+its next random value by at most its full range per ``COMMAND_SWEEP_SECONDS``
+(``sweep``), and the onboard switcher holds what a policy sees to that rate.
 
 Orientation offsets are ZYX Euler angles stored as (roll, pitch, yaw), in
 radians, expressed in path-frame coordinates. Heights are metres above the
@@ -76,6 +78,20 @@ class _Vector:
     def is_within_ranges(self) -> bool:
         a = self.to_array()
         return bool(np.all(np.isfinite(a)) and np.all(a >= self.lower()) and np.all(a <= self.upper()))
+
+
+# A field's full range takes this long to sweep: the command rate the policies are trained on.
+COMMAND_SWEEP_SECONDS = 1.0
+
+
+def sweep_step(lower: np.ndarray, upper: np.ndarray, dt: float) -> np.ndarray:
+    """The largest change per period ``dt`` (s) of each field with these bounds."""
+    return (upper - lower) / COMMAND_SWEEP_SECONDS * dt
+
+
+def sweep(current: np.ndarray, target: np.ndarray, step: np.ndarray) -> np.ndarray:
+    """``current`` moved towards ``target`` by at most ``step`` per field."""
+    return current + np.clip(target - current, -step, step)
 
 
 _HEAD_RANGES = {

@@ -11,6 +11,12 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
   requests meanwhile are ignored. An episodic request starts a motion once
   per request (a held request does not replay it).
 * Actions stay continuous: every policy sees the same a_{t-1}, a_{t-2}.
+* Commands are clamped to the active policy's trained ranges and reach it at most
+  at the trained rate (``puppet.control.commands.sweep``: a field's full range per
+  second). A policy takes over with the command of the moment, as a training
+  episode starts; after that a jump in what arrives (the engine's head kinematics
+  at a joint limit, a remote client's step) becomes a sweep, and a command that
+  already moves no faster passes unchanged.
 * Leaving a walk, the path frame restarts on the feet, where standing and the
   episodic motions start in training. A walk's frame runs ahead of a robot that
   lags its command, as far as the projection allows (0.25 m, 0.6 rad), and from
@@ -32,7 +38,7 @@ import logging
 import numpy as np
 
 from puppet.control import path_frame as pf
-from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import target_to_action
 from puppet.control.observation import build_observation
@@ -83,6 +89,7 @@ class Switcher:
         self.action_prev2 = np.zeros(ROBOT.num_joints)
         self.stand_command = StandCommand.default().to_array()
         self.walk_command = WalkCommand.default().to_array()
+        self._command: np.ndarray | None = None  # what the active policy saw last tick
         self.switches: list[tuple[str, str, float]] = []  # (from, to, phase at the switch)
 
     # -- setup ------------------------------------------------------------------------------
@@ -91,6 +98,7 @@ class Switcher:
         self.mode = self.requested = self._last_request = "stand"
         self.phase = 0.0
         self.path_frame = self.feet_frame(state)
+        self._command = None
         self.hold(held_target)
 
     def feet_frame(self, state: RobotState) -> np.ndarray:
@@ -144,7 +152,11 @@ class Switcher:
 
     def update(self, state: RobotState) -> None:
         """Apply the switching rules to the pending request (start of a tick, ``state`` its
-        state estimate)."""
+        state estimate), then move the active policy's command on by one tick."""
+        self._apply_request(state)
+        self._command = self._rate_limited()
+
+    def _apply_request(self, state: RobotState) -> None:
         want, mode = self.requested, self.mode
         if is_episodic(mode):
             if self.phase >= 1.0:
@@ -169,6 +181,7 @@ class Switcher:
             self.path_frame = self.feet_frame(state)
         self.phase = self.walk_start_phase() if mode == "walk" else 0.0
         self.mode = mode
+        self._command = None  # the new policy starts from the command of the moment
 
     def walk_start_phase(self) -> float:
         """The phase a walk starts at: the step on the side of the turn (then of the lateral
@@ -179,14 +192,36 @@ class Switcher:
         side = np.sign(yaw_rate) if abs(yaw_rate) > 1e-6 else np.sign(vy)
         return timing.right_step_phase if side < 0 else timing.left_step_phase
 
-    def command(self) -> np.ndarray:
-        """The active policy's command, clamped to its trained ranges ((0,) for episodic)."""
-        policy = self.policy
+    def _clamped(self, policy: Policy) -> np.ndarray:
         if policy.kind == "perpetual":
             return clamp_command(policy, self.stand_command)
         if policy.kind == "periodic":
             return clamp_command(policy, self.walk_command)
         return np.zeros(0)
+
+    def _rate_limited(self) -> np.ndarray | None:
+        """This tick's command for the active policy: the latest one clamped, reached from last
+        tick's at no more than the trained rate (None without a policy for the mode)."""
+        policy = self.library.get(self.mode)
+        if policy is None:
+            return None
+        target = self._clamped(policy)
+        previous = self._command
+        if previous is None or previous.shape != target.shape:
+            return target
+        lo, hi, _ = policy.metadata.command_bounds()
+        step = sweep_step(lo, hi, DT)
+        # Within the rate (a tolerance for rounding) the command passes bit for bit, so a
+        # sender that sweeps as training does (sim.evaluate) is not altered at all.
+        return np.where(np.abs(target - previous) <= step * (1.0 + 1e-6), target,
+                        sweep(previous, target, step))
+
+    def command(self) -> np.ndarray:
+        """The active policy's command this tick: clamped to its trained ranges and at most at
+        the trained rate ((0,) for episodic)."""
+        if self._command is not None:
+            return self._command
+        return self._clamped(self.policy)
 
     def observation(self, state: RobotState) -> np.ndarray:
         """(D,) observation of the active policy, built by the training code's own function."""

@@ -21,6 +21,7 @@ import numpy as np
 
 from puppet.control import path_frame as pf
 from puppet.control.actuator import ActuatorModel, ActuatorRandomization
+from puppet.control.commands import sweep, sweep_step
 from puppet.control.disturbance import ALL, DisturbanceProcess
 from puppet.control.lowlevel import LowLevelController, action_to_target, target_to_action
 from puppet.control.noise import StateNoise
@@ -58,11 +59,6 @@ class EnvConfig:
     max_tilt_error: float = 0.8  # rad
     init_joint_noise: float = 0.03  # rad, on reference state initialisation
     action_clip: float = 4.0
-    # Commands move towards each new random target at a bounded rate (a full-range sweep
-    # takes this long), as the animation engine's blended output does at runtime, instead
-    # of jumping: the head servos cannot follow a 2 rad step, and the paper's neck weight
-    # (100) would drown every other term while they try.
-    command_sweep_seconds: float = 1.0
     # Added to the paper's survival weight (20) while the policy is young: with the neck
     # weight of 100, a poorly tracking policy's step reward is below zero and the zero clip
     # then hides every gradient; a larger survival term keeps most steps above zero.
@@ -118,8 +114,11 @@ class PuppetEnv:
         self.command = np.zeros((n, task.command_size))
         self.command_target = np.zeros((n, task.command_size))
         ctype = task.command_type
-        self._command_rate = (np.zeros(0) if ctype is None else
-                              (ctype.upper() - ctype.lower()) / self.cfg.command_sweep_seconds)
+        # Commands move towards each new random target at a bounded rate (puppet.control.commands:
+        # a full-range sweep takes COMMAND_SWEEP_SECONDS), as the runtime switcher passes them on,
+        # instead of jumping: the head servos cannot follow a 2 rad step, and the paper's neck
+        # weight (100) would drown every other term while they try.
+        self._command_step = np.zeros(0) if ctype is None else sweep_step(ctype.lower(), ctype.upper(), DT)
         self.command_scale = 1.0  # curriculum: commands are drawn this fraction of the way out
         self.command_timer = np.zeros(n)
         self.ref = None
@@ -245,8 +244,7 @@ class PuppetEnv:
         return self.observations(), reward * cfg.reward_scale, terminated, timeout, info
 
     def _move_commands(self) -> None:
-        step = self._command_rate * DT
-        self.command += np.clip(self.command_target - self.command, -step, step)
+        self.command = sweep(self.command, self.command_target, self._command_step)
 
     def _sample_commands(self, n: int) -> np.ndarray:
         cmd = self.task.sample_commands(self.rng, n)
