@@ -142,8 +142,8 @@ def measure(quick: bool = False) -> list:
         for label, make_twin, policies in twin_cases(folder):
             for mode in ("stand", "walk"):
                 t = time_loop(make_twin(), policies, mode, ticks, feet)
-                out.append(Metric(f"twin real-time factor with the {mode} policy", 0.02 / t, "x",
-                                  target=10.0, better="higher", note=f"headless, {label}"))
+                out.append(Metric(f"twin real-time factor with the {mode} policy, {label}", 0.02 / t,
+                                  "x", target=10.0, better="higher", note="headless"))
     return out
 
 
