@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.disturbance import PushLog
 from puppet.control.modes import episodic_name, is_episodic
 from puppet.robot import POLICY_DT
@@ -221,8 +221,6 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
 
 def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
     """One policy period of a command moving towards ``target`` at the training sweep rate."""
-    from puppet.control.commands import sweep, sweep_step
-
     return sweep(current, target, sweep_step(ctype.lower(), ctype.upper(), DT))
 
 

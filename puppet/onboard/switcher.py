@@ -207,7 +207,7 @@ class Switcher:
             return None
         target = self._clamped(policy)
         previous = self._command
-        if previous is None or previous.shape != target.shape:
+        if previous is None:  # cleared on every switch and reset: same policy, same shape
             return target
         lo, hi, _ = policy.metadata.command_bounds()
         step = sweep_step(lo, hi, DT)
