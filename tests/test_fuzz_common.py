@@ -124,9 +124,9 @@ def assert_names_file_field_reason(error: Exception, path: Any) -> None:
     assert field.strip() and reason.strip(), message
 
 
-# Text that no loader may choke on: binary, nesting past the recursion limit, huge numbers.
+# Files no loader may choke on: binary, nesting past the recursion limit, huge numbers.
 HOSTILE_TEXTS = (
-    "\xff\xfe\x00garbage",  # written as Latin-1 bytes: not UTF-8
+    b"\xff\xfe\x00garbage",  # not UTF-8
     "a: " + "{b: " * 1200 + "}" * 1200,  # nesting past the recursion limit
     "&a [*a, *a]",
     "!!python/object:os.system ls",

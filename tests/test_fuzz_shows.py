@@ -100,8 +100,7 @@ def test_a_text_edited_show_loads_or_lists_its_issues(folder, data):
 
 @pytest.mark.parametrize("text", HOSTILE_TEXTS, ids=range(len(HOSTILE_TEXTS)))
 def test_hostile_files_are_refused_with_file_and_reason(folder, text):
-    raw = text.encode("latin-1") if text.startswith("\xff") else text.encode("utf-8")
-    assert load_or_refuse(write(folder, "hostile", raw)) is None
+    assert load_or_refuse(write(folder, "hostile", text)) is None
 
 
 @pytest.mark.timeout(30)
