@@ -77,7 +77,10 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     # The generated test policies cannot balance: they fall, and each fall is followed by a
     # restart and "robot on", so the soak goes on to the end.
     assert len(falls) >= 2, "the tiny test policies are expected to fall"
-    assert all({"t_s", "policy", "activity", "pushes"} <= set(f) for f in falls)
+    assert all({"t_s", "policy", "safety", "activity", "pushes"} <= set(f) for f in falls)
+    # The state the robot fell from: one that moves it (a fallen robot does not fall again).
+    assert {f["safety"] for f in falls} <= {"startup", "active", "link_loss", "stopping", "motion_stop"}
+    assert report["falls_in_motion_stop"] == sum(f["safety"] in ("stopping", "motion_stop") for f in falls)
     large = [f for f in falls if any(q["category"] == "short_large" for q in f["pushes"])]
     assert report["falls_after_large_push"] == len(large)
     for push in (q for f in falls for q in f["pushes"]):

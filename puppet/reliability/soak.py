@@ -13,10 +13,10 @@ A fall is counted, left on the ground for ``FALL_PAUSE_S``, then the robot is
 "picked up": the twin is reset to the default pose and the onboard loop
 restarts in its startup state, from which the puppeteer presses "robot on".
 
-The report (JSON): falls (time, policy, activity, the pushes on or ended in
-the second before, the last policy switch before it and how long before; how
-many came after a large torso push, and how many within ``HANDOVER_S`` of a
-walk-to-stand switch), time per
+The report (JSON): falls (time, policy, safety state, activity, the pushes on
+or ended in the second before, the last policy switch before it and how long
+before; how many came after a large torso push, how many within
+``HANDOVER_S`` of a walk-to-stand switch and how many in motion stop), time per
 reported policy, tracking error per policy (``puppet.show.report``), command
 clamps (ticks on which the active policy's command was outside its trained
 ranges, by field), requests never honoured, engine actions ignored, activity
@@ -42,6 +42,7 @@ import numpy as np
 from puppet.clock import SimClock
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, PushLog
+from puppet.onboard.safety import SafetyState
 from puppet.operator.outbox import Outbox
 from puppet.operator.status import reported_mode
 from puppet.reliability.puppeteer import RandomPuppeteer
@@ -57,6 +58,7 @@ DISTURBANCES = {"all": ALL, "small": SMALL, "off": ()}
 
 DT = POLICY_DT
 FALL_PAUSE_S = 2.0  # a fallen robot stays down this long before it is picked up
+MOTION_STOP_STATES = (SafetyState.STOPPING.value, SafetyState.STOPPED.value)
 HANDOVER_S = 2.0  # a fall this soon after a walk-to-stand switch is counted as the handover's
 TARGET = "one simulated hour without a fall"
 
@@ -211,7 +213,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             for msg in sent.all():  # policy, show and audio messages
                 port.send(msg)
             ignored.add(t, out.diagnostics.ignored)
-            mode = loop.switcher.mode
+            mode, safety = loop.switcher.mode, loop.safety.state
             loop.tick()
             if loop.switcher.mode != mode:
                 last_switch = (t, mode, loop.switcher.mode)
@@ -227,10 +229,10 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
                 around = pushes.recent(t + DT)
                 switch = None if last_switch is None else {
                     "from": last_switch[1], "to": last_switch[2], "s_before": round(t - last_switch[0], 2)}
-                falls.append({"t_s": round(t, 2), "policy": was, "activity": puppeteer.activity,
-                              "pushes": around, "last_switch": switch})
+                falls.append({"t_s": round(t, 2), "policy": was, "safety": safety.value,
+                              "activity": puppeteer.activity, "pushes": around, "last_switch": switch})
                 large = [q for q in around if q["category"] == SHORT_LARGE.name]
-                say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity})"
+                say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity}, {safety.value})"
                     + (f" after a {large[0]['force_n']:.0f} N torso push" if large else "")
                     + (f", {switch['s_before']:.1f} s after {switch['from']} -> {switch['to']}"
                        if switch else ""))
@@ -270,6 +272,8 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
         # Falls whose last policy switch was from walking to standing, within HANDOVER_S.
         "falls_after_walk_to_stand": sum(_after_handover(f) for f in falls),
         "walk_to_stand_switches": walk_to_stand,
+        # Falls of a robot in motion stop: standing for it, or frozen with high gains.
+        "falls_in_motion_stop": sum(f["safety"] in MOTION_STOP_STATES for f in falls),
         "time_per_policy_s": {p: round(n * DT, 2) for p, n in per_policy.most_common()},
         "tracking_error_rad": telemetry["tracking_error_rad"],
         "command_clamps": clamps.result(),
@@ -337,7 +341,8 @@ def run(args: argparse.Namespace) -> int:
     say(f"done: {report['sim_hours']} h simulated in {report['wall_s']} s wall "
         f"({report['speed_sim_per_wall']}x), falls {len(report['falls'])} "
         f"({report['falls_after_large_push']} after a large push, {report['falls_after_walk_to_stand']} "
-        f"within {HANDOVER_S:.0f} s of a walk-to-stand switch), clamped ticks "
+        f"within {HANDOVER_S:.0f} s of a walk-to-stand switch, "
+        f"{report['falls_in_motion_stop']} in motion stop), clamped ticks "
         f"{report['command_clamps']['clamped_ticks']}, rss growth "
         f"{mem.get('rss_mb_growth')} MB; report {path}")
     if report["policies"]["missing"]:
