@@ -8,6 +8,7 @@ import pytest
 
 from puppet.clock import SimClock
 from puppet.control.commands import WalkCommand
+from puppet.control.disturbance import SMALL
 from puppet.control.feet import FeetKinematics
 from puppet.model import load_model
 from puppet.onboard.loop import OnboardConfig, OnboardLoop
@@ -272,6 +273,22 @@ def test_frozen_startup_holds_the_free_standing_twin_upright():
     state = twin.read_state()
     assert not state.body_ground_contact
     assert state.torso_pos[2] > 0.3
+
+
+def test_a_frozen_twin_mostly_stands_through_the_small_pushes():
+    """A statue cannot lean into a push, and its centre of mass is 4 cm ahead of the heels: the
+    small pushes of head and pelvis together can tip it. Stiff joints keep it from sagging
+    towards that edge first: at 6x gains 4 of these 8 seeds fell within 30 s."""
+    falls = 0
+    for seed in range(8):
+        twin = MujocoTwin(seed=seed, disturbances=SMALL)
+        for k in range(30 * 600):
+            twin.write_setpoints(ROBOT.nominal, SafetyConfig().frozen_gain)
+            twin.step()
+            if k % 60 == 0 and twin.read_state().body_ground_contact:
+                falls += 1
+                break
+    assert falls <= 2
 
 
 def test_a_non_finite_state_estimate_holds_one_tick_and_keeps_the_policy(policies):

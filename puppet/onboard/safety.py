@@ -61,7 +61,10 @@ POLICY_STATES = (SafetyState.ACTIVE, SafetyState.LINK_LOSS, SafetyState.STOPPING
 class SafetyConfig:
     link_timeout_s: float = 0.25  # no valid operator message for this long: link loss
     stop_stand_s: float = 0.5  # motion stop: stand this long, then freeze
-    frozen_gain: float = 6.0  # gain scale (kP, kD) of frozen setpoints: 6x holds the twin upright
+    # Gain scale (kP, kD) of frozen setpoints. A statue under the small pushes sags towards its
+    # heels before it tips: frozen for 60 s after standing, the twin fell in 26 of 30 trials
+    # at 6x, 17 of 70 at 20x, 16 of 70 at 25x, and more again from 30x (the 600 Hz PD rings).
+    frozen_gain: float = 20.0
     fall_gain: float = 0.3  # gain scale after a fall: compliant, not fighting the ground
     tilt_limit: float = 0.8  # rad, torso z axis from vertical that counts as a fall
     homing_speed: float = 0.25  # rad/s of the farthest joint towards the default pose
@@ -192,8 +195,8 @@ class Safety:
     def handover_target(self, measured: np.ndarray) -> np.ndarray:
         """The gain-1 setpoints that pull like the frozen ones do now, for a policy taking over
         at ``measured``: kP (s - q) = kP g (frozen - q). The inverse of ``_freeze``'s scaling,
-        so the torque neither drops nor jumps when the gains fall back (at 6x gains, the frozen
-        setpoints lie within a sixth of the policy's offsets from the pose)."""
+        so the torque neither drops nor jumps when the gains fall back (at gain g, the frozen
+        setpoints lie within 1/g of the policy's offsets from the pose)."""
         return measured + self.gain * (self.frozen - measured)
 
     # -- internals --------------------------------------------------------------------------
@@ -202,8 +205,8 @@ class Safety:
         gain = self.config.frozen_gain
         if measured is not None and self.state in POLICY_STATES:
             # A policy drives at gain 1 with setpoints offset from the pose to hold it against
-            # gravity (0.1 rad and more at the knees). Frozen as they are at 6x gains, the
-            # torque would jump sixfold and throw the robot over; scaled towards the measured
+            # gravity (0.1 rad and more at the knees). Frozen as they are at high gains, the
+            # torque would jump g-fold and throw the robot over; scaled towards the measured
             # pose, kP g (s' - q) = kP (s - q) at the moment of freezing.
             frozen = measured + (frozen - measured) / gain
         self.frozen = frozen
