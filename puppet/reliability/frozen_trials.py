@@ -14,6 +14,7 @@ gains meet the same pushes. This measured the choice of ``SafetyConfig.frozen_ga
 from __future__ import annotations
 
 import argparse
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,6 +88,7 @@ def main(argv=None) -> None:
     a = p.parse_args(argv)
     if a.trials < 1 or a.stand < 0 or a.hold <= 0 or a.resume < 0 or min(a.gains) <= 0:
         p.error("--trials at least 1, --hold and --gains above 0, --stand and --resume at least 0")
+    logging.getLogger("puppet.onboard").setLevel(logging.ERROR)  # not each trial's safety transitions
     library = PolicyLibrary.load(a.policies) if a.policies else PolicyLibrary.load()
     if "stand" not in library:
         p.error(f"{a.policies or 'policies/'}: no stand policy")
