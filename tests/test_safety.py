@@ -278,7 +278,8 @@ def test_frozen_startup_holds_the_free_standing_twin_upright():
 def test_a_frozen_twin_mostly_stands_through_the_small_pushes():
     """A statue cannot lean into a push, and its centre of mass is 4 cm ahead of the heels: the
     small pushes of head and pelvis together can tip it. Stiff joints keep it from sagging
-    towards that edge first: at 6x gains 4 of these 8 seeds fell within 30 s."""
+    towards that edge first: at the old 6x gains (kD scaled as kP) 4 of these 8 seeds fell
+    within 30 s, 1 at 80x."""
     falls = 0
     for seed in range(8):
         twin = MujocoTwin(seed=seed, disturbances=SMALL)

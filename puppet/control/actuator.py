@@ -74,7 +74,7 @@ class ActuatorModel:
         self.armature_scale = np.ones(shape)
         self._prev_error = np.zeros(shape)
         self._has_prev_error = np.zeros(num_envs, dtype=bool)
-        self.gain_scale = np.ones((num_envs, 1))
+        self.gain_scale = np.ones((num_envs, 1))  # multiplies kP, and kD by its square root
         self.limits = (np.zeros(shape), np.zeros(shape))  # set by joint_torque, for reporting
         self.drive_torque = np.zeros(shape)
         self.reset()
@@ -118,8 +118,10 @@ class ActuatorModel:
     def motor_torque(self, setpoint: np.ndarray, q: np.ndarray, qdot: np.ndarray, dt: float) -> np.ndarray:
         """tau_m before limits. Keeps the head servos' previous error for the derivative."""
         error = setpoint - (q + self.encoder_offset)
+        # kD by the square root keeps each joint's damping ratio: kD scaled with kP overdamped the
+        # stiff joints until the 600 Hz loop rang (a frozen twin fell sideways from 30x on).
         kp = self.kp * self.gain_scale
-        kd = self.kd * self.gain_scale
+        kd = self.kd * np.sqrt(self.gain_scale)
         error_rate = np.where(self._has_prev_error[:, None], (error - self._prev_error) / dt, 0.0)
         self._prev_error = error
         self._has_prev_error[:] = True

@@ -53,7 +53,8 @@ class RobotBackend(ABC):
     @abstractmethod
     def write_setpoints(self, setpoints: np.ndarray, gain_scale: float = 1.0) -> None:
         """Joint position setpoints (J,) rad for the drives' PD loop; ``gain_scale``
-        multiplies kP and kD (motion stop freezes with high gains)."""
+        multiplies kP, and kD by its square root, so the damping ratio stays (motion stop
+        freezes with high gains)."""
 
     @abstractmethod
     def step(self) -> None:

@@ -61,10 +61,11 @@ POLICY_STATES = (SafetyState.ACTIVE, SafetyState.LINK_LOSS, SafetyState.STOPPING
 class SafetyConfig:
     link_timeout_s: float = 0.25  # no valid operator message for this long: link loss
     stop_stand_s: float = 0.5  # motion stop: stand this long, then freeze
-    # Gain scale (kP, kD) of frozen setpoints. A statue under the small pushes sags towards its
-    # heels before it tips: frozen for 60 s after standing, the twin fell in 26 of 30 trials
-    # at 6x, 17 of 70 at 20x, 16 of 70 at 25x, and more again from 30x (the 600 Hz PD rings).
-    frozen_gain: float = 20.0
+    # Gain scale of frozen setpoints (kP, and kD by its square root). A statue under the small
+    # pushes sags towards its heels before it tips: frozen for 60 s after standing, the twin
+    # fell in 26 of 30 trials at the old 6x (kD scaled as kP), in 3 of 70 at 80x
+    # (docs/reliability.md).
+    frozen_gain: float = 80.0
     fall_gain: float = 0.3  # gain scale after a fall: compliant, not fighting the ground
     tilt_limit: float = 0.8  # rad, torso z axis from vertical that counts as a fall
     homing_speed: float = 0.25  # rad/s of the farthest joint towards the default pose
