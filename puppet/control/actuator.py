@@ -118,8 +118,8 @@ class ActuatorModel:
     def motor_torque(self, setpoint: np.ndarray, q: np.ndarray, qdot: np.ndarray, dt: float) -> np.ndarray:
         """tau_m before limits. Keeps the head servos' previous error for the derivative."""
         error = setpoint - (q + self.encoder_offset)
-        # kD by the square root keeps each joint's damping ratio: kD scaled with kP overdamped the
-        # stiff joints until the 600 Hz loop rang (a frozen twin fell sideways from 30x on).
+        # kD by the square root keeps each joint's damping ratio. Scaled with kP, kD outgrew what
+        # a 600 Hz loop damps stably: a frozen twin rang and fell sideways from 30x on.
         kp = self.kp * self.gain_scale
         kd = self.kd * np.sqrt(self.gain_scale)
         error_rate = np.where(self._has_prev_error[:, None], (error - self._prev_error) / dt, 0.0)
