@@ -93,15 +93,14 @@ def _fall_context(loop, pushes: PushLog, t: float) -> dict:
     the direction of the fall. ``net_force_xy_n``: the summed force of the pushes still on, in
     path coordinates: what the feet had to resist.
     """
-    from puppet.control.rotations import quat_from_yaw, rotate, rotate_inverse
+    from puppet.control.rotations import quat_from_yaw, rotate_inverse
     from puppet.onboard.safety import tilt
 
     sw, state = loop.switcher, loop.state
     recent = pushes.recent(t)
     on = [q["force_xyz"] for q in recent if q["still_on"]]
-    path = quat_from_yaw(sw.path_frame[2])
-    lean = rotate_inverse(path, rotate(state.torso_quat, np.array([0.0, 0.0, 1.0])))[:2]
-    force = rotate_inverse(path, np.sum(on, axis=0))[:2] if on else np.zeros(2)
+    lean = _lean_xy(loop)
+    force = rotate_inverse(quat_from_yaw(sw.path_frame[2]), np.sum(on, axis=0))[:2] if on else np.zeros(2)
     command = sw.walk_command if sw.mode == "walk" else sw.stand_command
     names = (WalkCommand if sw.mode == "walk" else StandCommand).names()
     return {"t": round(t, 2), "mode": sw.mode,
@@ -113,8 +112,17 @@ def _fall_context(loop, pushes: PushLog, t: float) -> dict:
             "net_force_xy_n": [round(float(v), 2) for v in force]}
 
 
-def _loop(policies: Path, seed: int, disturbances=None):
-    """A resumed onboard loop on a seeded twin (default disturbances: SMALL)."""
+def _lean_xy(loop) -> np.ndarray:
+    """The torso's up axis, horizontal part, in path coordinates (x forward, y left)."""
+    from puppet.control.rotations import quat_from_yaw, rotate, rotate_inverse
+
+    up = rotate(loop.state.torso_quat, np.array([0.0, 0.0, 1.0]))
+    return rotate_inverse(quat_from_yaw(loop.switcher.path_frame[2]), up)[:2]
+
+
+def _loop(policies: Path, seed: int, disturbances=None, config=None):
+    """A resumed onboard loop on a seeded twin (default disturbances: SMALL; ``config``: an
+    OnboardConfig, default the runtime's)."""
     from puppet.clock import SimClock
     from puppet.control.disturbance import SMALL
     from puppet.onboard.loop import OnboardLoop
@@ -126,7 +134,7 @@ def _loop(policies: Path, seed: int, disturbances=None):
     clock = SimClock()
     port = LocalPort(clock)
     twin = MujocoTwin(seed=seed, disturbances=SMALL if disturbances is None else disturbances)
-    loop = OnboardLoop(twin, PolicyLibrary.load(policies), port, clock)
+    loop = OnboardLoop(twin, PolicyLibrary.load(policies), port, clock, config=config)
     port.send(PolicyMsg(resume=True))
     loop.tick()
     return loop, port, twin

@@ -10,7 +10,7 @@ from puppet.cli import main as puppet_main
 
 MODULES = ["sim.train", "sim.evaluate", "sim.export", "sim.push_limit", "sim.symmetrize",
            "sim.warmstart", "sim.reference.preview", "puppet.operator.screenshot",
-           "puppet.transport.echo", "puppet.reliability.frozen_trials"]
+           "puppet.transport.echo", "sim.frozen_trials"]
 
 
 def _help_exit_code(main, argv) -> int:
