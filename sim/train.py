@@ -104,6 +104,10 @@ class TrainConfig:
     # Standing: a handover bank (sim.handover_bank) that those walk starts come from, states the
     # walking policy reached, instead of the walking reference's. Empty: the reference's.
     walk_start_bank: str = ""
+    # Walking: the probability that an episode starts from the standing reference at rest, at
+    # the walk's start phase (sim.envs.tasks.WalkTask), as every walk starts in use, instead of
+    # mid-stride on its own reference. A resumed run keeps its own unless the flag is given again.
+    stand_start_probability: float = 0.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -117,7 +121,7 @@ class TrainConfig:
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
              "small_disturbance_gain": 1.0, "default_command_probability": None,
              "edge_command_probability": 0.0, "walk_start_probability": 0.0,
-             "walk_start_bank": ""}
+             "walk_start_bank": "", "stand_start_probability": 0.0}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -314,9 +318,10 @@ class Trainer:
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
     def _set_task_draws(self, task) -> None:
-        """The task's command draws and, for standing, its share of starts from walking."""
+        """The task's command draws and its share of starts from the other policy (standing's
+        from walking, walking's from standing)."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
-        p_walk = self.cfg.walk_start_probability
+        p_walk, p_stand = self.cfg.walk_start_probability, self.cfg.stand_start_probability
         if not hasattr(task, "walk_start_probability"):
             for flag, given in (("--walk-start-probability", p_walk > 0.0),
                                 ("--walk-start-bank", bool(self.cfg.walk_start_bank))):
@@ -325,6 +330,11 @@ class Trainer:
         else:
             task.walk_start_probability = p_walk
             task.walk_bank = self._walk_start_bank()
+        if not hasattr(task, "stand_start_probability"):
+            if p_stand > 0.0:
+                raise SystemExit(f"--stand-start-probability: only walking starts from standing, not {self.cfg.task}")
+        else:
+            task.stand_start_probability = p_stand
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -589,6 +599,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         "sim.handover_bank), states the walking policy reached, instead of the walking "
                         "reference's; '' for the reference's (fresh runs: the reference's; resumed runs: "
                         "the run's own)")
+    p.add_argument("--stand-start-probability", type=float, default=None,
+                   help="walking: the probability that an episode starts from the standing reference at "
+                        "rest, at the phase a walk starts at in use, instead of mid-stride (fresh runs: "
+                        f"{d.stand_start_probability}; resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
@@ -608,6 +622,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--edge-command-probability must be between 0 and 1, got {a.edge_command_probability}")
     if not 0.0 <= a.walk_start_probability <= 1.0:
         p.error(f"--walk-start-probability must be between 0 and 1, got {a.walk_start_probability}")
+    if not 0.0 <= a.stand_start_probability <= 1.0:
+        p.error(f"--stand-start-probability must be between 0 and 1, got {a.stand_start_probability}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

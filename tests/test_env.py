@@ -472,16 +472,47 @@ def test_walk_starts_begin_standing_at_a_walks_double_support_with_its_momentum(
     assert np.mean(ref.contact.all(axis=1)) > 0.95
 
 
-def test_walk_start_probability_is_kept_on_resume_and_refused_outside_standing(tmp_path):
+def test_stand_starts_begin_walking_at_rest_at_the_switchers_start_phase():
+    from puppet.control.commands import WalkCommand
+    from sim.envs.tasks import WalkTask
+
+    task = WalkTask()
+    task.stand_start_probability = 0.5
+    env = PuppetEnv(task, EnvConfig(num_envs=64, seed=4, init_joint_noise=0.0, randomize=False,
+                                    disturbances=False))
+    _, _, linvel, _ = env.torso()
+    at_rest = np.linalg.norm(linvel, axis=1) < 1e-9
+    assert 20 <= at_rest.sum() <= 44  # about half start from standing
+    walking, _ = task.reference(env.path_frame, env.phase, env.command)
+    assert not np.any(np.all(np.abs(env.q[at_rest] - walking.q[at_rest]) < 1e-6, axis=1))
+    # Each stand start's phase is the one the switcher starts that command's walk at.
+    names = WalkCommand.names()
+    vy, wz = env.command[:, names.index("vy")], env.command[:, names.index("yaw_rate")]
+    side = np.where(np.abs(wz) > 1e-6, np.sign(wz), np.sign(vy))
+    expected = np.where(side < 0, task.timing.right_step_phase, task.timing.left_step_phase)
+    np.testing.assert_array_equal(env.phase[at_rest], expected[at_rest])
+    assert len(set(np.round(env.phase[~at_rest], 6))) > 10  # the others start anywhere in the cycle
+    feet_z = np.stack([env.physics.sensor("left_foot_pos")[:, 2], env.physics.sensor("right_foot_pos")[:, 2]])
+    assert np.all(feet_z[:, at_rest] > 0.015) and np.all(feet_z[:, at_rest] < 0.06)  # standing: both down
+    env.close()
+
+
+@pytest.mark.parametrize("task, flag, field, other, refusal", [
+    ("standing", "--walk-start-probability", "walk_start_probability", "walking", "only standing"),
+    ("walking", "--stand-start-probability", "stand_start_probability", "standing", "only walking"),
+])
+def test_start_probabilities_are_kept_on_resume_and_refused_for_the_other_task(tmp_path, task, flag, field,
+                                                                                 other, refusal):
     from sim.train import Trainer, parse_args
 
-    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
-            "--checkpoint-dir", str(tmp_path)]
-    first, resumed = train_then_resume(base, "--walk-start-probability", "0.4")
-    assert first.env.task.walk_start_probability == 0.4
-    assert resumed.cfg.walk_start_probability == 0.4 and resumed.env.task.walk_start_probability == 0.4
+    base = [task, "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16", "--checkpoint-dir", str(tmp_path)]
+    first, resumed = train_then_resume(base, flag, "0.4")
+    assert getattr(first.env.task, field) == 0.4
+    assert getattr(resumed.cfg, field) == 0.4 and getattr(resumed.env.task, field) == 0.4
     with pytest.raises(SystemExit):
-        parse_args(base + ["--walk-start-probability", "1.5"])
-    with pytest.raises(SystemExit, match="only standing"):
-        Trainer(parse_args(["walking", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
-                            str(tmp_path / "walking"), "--walk-start-probability", "0.3"])[0])
+        parse_args(base + [flag, "1.5"])
+    with pytest.raises(SystemExit, match=refusal):
+        Trainer(parse_args([other, "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
+                            str(tmp_path / other), flag, "0.3"])[0])
+
+

@@ -5,6 +5,8 @@ trained rate."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -17,6 +19,7 @@ from puppet.onboard.ports import LocalPort
 from puppet.onboard.switcher import clamp_command
 from puppet.onboard.twin import MujocoTwin
 from puppet.policy import PolicyLibrary
+from puppet.robot import ROBOT
 from puppet.transport.messages import CueMsg, PolicyMsg
 from test_policy import make_policy
 
@@ -73,6 +76,7 @@ def test_walk_starts_on_the_side_of_the_turn(policies, walk, start):
 
 def test_stop_waits_for_double_support(policies):
     loop, port = make_loop(policies)
+    loop.switcher.settle_timeout = 0.0  # the paper's rule alone
     timing = loop.library.get("walk").metadata.walk
     walk = WalkCommand(vx=0.4)
     waits = []
@@ -93,6 +97,87 @@ def test_stop_waits_for_double_support(policies):
         drive(loop, port, 2, mode="stand")
     # Requests that came mid-swing waited for the window.
     assert len(loop.switcher.switches) == 8 and max(waits) > 1
+
+
+def leave_walk(loop, port, limit: int = 200, **msg) -> list[np.ndarray]:
+    """Request standing until the switch; the walking commands seen meanwhile."""
+    seen = []
+    while loop.switcher.mode == "walk":
+        drive(loop, port, 1, mode="stand", **msg)
+        if loop.switcher.mode == "walk":
+            seen.append(loop.switcher.command().copy())
+        assert len(seen) < limit
+    return seen
+
+
+def test_leaving_a_walk_first_brings_it_to_a_stop(policies):
+    loop, port = make_loop(policies)  # fixed base: the torso never moves, so only the feet decide
+    sw = loop.switcher
+    sw.settled_feet_offset = 1.0  # any stance is side by side: the stop itself is the wait
+    timing = loop.library.get("walk").metadata.walk
+    walk = WalkCommand(vx=0.6, vy=-0.2, yaw_rate=1.0, head_yaw=0.5)
+    drive(loop, port, 30, mode="walk", walk=walk)
+    seen = np.array(leave_walk(loop, port, walk=walk))
+    names = WalkCommand.names()
+    vx, vy, wz = (seen[:, names.index(k)] for k in ("vx", "vy", "yaw_rate"))
+    step = sweep_step(WalkCommand.lower(), WalkCommand.upper(), 0.02)
+    # The velocities sweep to zero at the trained rate while the head command is kept.
+    assert vx[0] == pytest.approx(0.6 - step[names.index("vx")])
+    assert (np.diff(vx) <= 0).all() and (np.diff(np.abs(wz)) <= 0).all()
+    assert (seen[:, names.index("head_yaw")] == 0.5).all()
+    frm, to, phase = sw.switches[-1]
+    assert (frm, to) == ("walk", "stand") and timing.in_double_support(phase)
+    # Settled: it waits for no more than the double-support window after the request.
+    assert len(seen) < 0.5 / (timing.phase_rate.evaluate(np.zeros((1, 3)))[0] * 0.02)
+
+
+def test_a_walk_that_does_not_settle_stops_after_the_timeout(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    sw.settled_feet_offset = -1.0  # never side by side
+    timing = loop.library.get("walk").metadata.walk
+    drive(loop, port, 30, mode="walk", walk=WalkCommand(vx=0.4))
+    seen = leave_walk(loop, port)
+    assert sw.settle_timeout / 0.02 - 1 <= len(seen) <= sw.settle_timeout / 0.02 + 25
+    assert timing.in_double_support(sw.switches[-1][2])
+    assert (np.array(seen)[-10:, WalkCommand.names().index("vx")] == 0.0).all()
+
+
+def test_asking_to_walk_again_while_the_walk_settles_resumes_it(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    sw.settled_feet_offset = -1.0
+    walk = WalkCommand(vx=0.5)
+    drive(loop, port, 30, mode="walk", walk=walk)
+    drive(loop, port, 20, mode="stand", walk=walk)
+    assert sw.mode == "walk" and sw.leaving_walk
+    slowed = sw.command()[WalkCommand.names().index("vx")]
+    assert slowed < 0.5
+    drive(loop, port, 1, mode="walk", walk=walk)
+    assert not sw.leaving_walk
+    assert sw.command()[WalkCommand.names().index("vx")] > slowed
+    # The wait starts over with the next request.
+    drive(loop, port, 20, mode="stand", walk=walk)
+    assert sw.mode == "walk"
+
+
+def test_feet_offset_is_fore_and_aft_along_the_feet_heading(policies):
+    loop, _ = make_loop(policies)
+    sw, kin = loop.switcher, feet()
+    nominal = load_model().key("nominal").qpos
+    names = list(ROBOT.joint_names)
+    q = nominal[kin.index.qpos].copy()
+    offsets = []
+    for stride in (0.0, 0.3):
+        q[names.index("left_hip_pitch")], q[names.index("right_hip_pitch")] = -stride, stride
+        xy, _ = kin.feet(nominal[:3], nominal[3:7], q)
+        for yaw in (0.0, 1.2, -2.5):
+            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+            offsets.append(sw.feet_offset(dataclasses.replace(loop.state, torso_pos=nominal[:3],
+                                                              torso_quat=quat, q=q.copy())))
+        # Whatever the heading, the offset is the distance along the feet (x at heading 0).
+        assert offsets[-3:] == pytest.approx([abs(xy[0, 0] - xy[1, 0])] * 3, abs=1e-9)
+    assert offsets[0] == pytest.approx(0.0, abs=1e-9) and offsets[-1] > 0.1
 
 
 def test_episodic_runs_to_its_end_then_stands(policies):

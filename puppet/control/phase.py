@@ -19,6 +19,13 @@ _HARMONIC_RATES = 2 * np.pi * np.array(HARMONICS, dtype=float)  # rad per cycle
 _EPISODIC_CENTRES = np.linspace(0.0, 1.0, EPISODIC_BASES)
 
 
+def walk_start_phase(vy: np.ndarray, yaw_rate: np.ndarray, left_step: float, right_step: float) -> np.ndarray:
+    """The phase a walk starts at (paper, Policy Transitions): the step on the side of the
+    turn, else of the lateral command, else the left step. Vectorised over commands."""
+    side = np.where(np.abs(yaw_rate) > 1e-6, np.sign(yaw_rate), np.sign(vy))
+    return np.where(side < 0, right_step, left_step)
+
+
 def advance_periodic(phase: np.ndarray, rate: np.ndarray, dt: float) -> np.ndarray:
     return (phase + rate * dt) % 1.0
 

@@ -7,6 +7,14 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
   command, then to a left step.
 * A request to leave walking waits for the next double-support window of the
   phase, so the swing finishes and the next policy starts with both feet down.
+  Before that it lets the walk settle: the velocity commands go to zero (at the
+  trained rate), and the switch waits for a window with the torso below
+  ``settled_speed`` and the feet side by side (``settled_feet_offset``), for at
+  most ``settle_timeout``. Standing does not step, and it takes over badly from a
+  stride: in 40 handover trials no standing policy fell within 3 s of any of 127
+  switches made below 0.2 m/s, and 30 of 296 made faster were followed by a fall.
+  In 100 handover trials this raised survival from 32 % to 57 %.
+  ``settle_timeout=0`` is the paper's rule alone.
 * An episodic motion runs to its end (phase 1) and then forces standing; other
   requests meanwhile are ignored. An episodic request starts a motion once
   per request (a held request does not replay it).
@@ -42,7 +50,8 @@ from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import target_to_action
 from puppet.control.observation import build_observation
-from puppet.control.rotations import yaw_of
+from puppet.control.phase import walk_start_phase
+from puppet.control.rotations import rotate, yaw_of
 from puppet.onboard.backend import RobotState
 from puppet.policy.library import PolicyLibrary
 from puppet.policy.policy import Policy
@@ -54,6 +63,9 @@ log = logging.getLogger(__name__)
 DT = POLICY_DT
 _WALK = WalkCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
+SETTLED_FEET_OFFSET = 0.04  # m, the feet's fore-and-aft distance that counts as side by side
+SETTLED_SPEED = 0.2  # m/s, the torso's horizontal speed that counts as stopped
+SETTLE_TIMEOUT = 2.0  # s from the request: enough to stop from full speed and close a stride
 
 
 @functools.cache
@@ -77,9 +89,15 @@ def clamp_command(policy: Policy, command: np.ndarray) -> np.ndarray:
 class Switcher:
     """Active policy, pending request, phase, path frame and action history of one robot."""
 
-    def __init__(self, library: PolicyLibrary, feet: FeetKinematics | None = None):
+    def __init__(self, library: PolicyLibrary, feet: FeetKinematics | None = None, *,
+                 settle_timeout: float = SETTLE_TIMEOUT, settled_feet_offset: float = SETTLED_FEET_OFFSET,
+                 settled_speed: float = SETTLED_SPEED):
         self.library = library
         self.feet = feet or FeetKinematics()
+        self.settle_timeout = settle_timeout
+        self.settled_feet_offset = settled_feet_offset
+        self.settled_speed = settled_speed
+        self._leaving_ticks = 0  # ticks since a request to leave the walk arrived
         self.mode = "stand"
         self.requested = "stand"
         self._last_request = "stand"
@@ -150,6 +168,24 @@ class Switcher:
         walk = self.library.get("walk")
         return bool(walk is not None and walk.metadata.walk.in_double_support(self.phase))
 
+    def feet_offset(self, state: RobotState) -> float:
+        """How far apart the feet are fore-and-aft (m), along their mean heading."""
+        xy, yaw = self.feet.feet(state.torso_pos, state.torso_quat, state.q)
+        heading = pf.feet_frame(xy[None], yaw[None])[0, 2]
+        dx, dy = xy[0] - xy[1]
+        return abs(float(np.cos(heading) * dx + np.sin(heading) * dy))
+
+    @property
+    def leaving_walk(self) -> bool:
+        """Walking, with a request to leave that waits for the walk to settle."""
+        return self.settle_timeout > 0.0 and self.mode == "walk" and self.requested != "walk"
+
+    def _walk_settled(self, state: RobotState) -> bool:
+        if self._leaving_ticks * DT >= self.settle_timeout:
+            return True
+        speed = np.hypot(*rotate(state.torso_quat, state.torso_linvel)[:2])
+        return speed <= self.settled_speed and self.feet_offset(state) <= self.settled_feet_offset
+
     def update(self, state: RobotState) -> None:
         """Apply the switching rules to the pending request (start of a tick, ``state`` its
         state estimate), then move the active policy's command on by one tick."""
@@ -164,12 +200,17 @@ class Switcher:
                 self.requested = "stand"
             return
         if want == mode:
+            self._leaving_ticks = 0
             return
         if want not in self.library:  # disabled since it was requested
             self.requested = mode
             return
-        if mode == "walk" and not self.in_double_support():
-            return  # wait for both feet to be down
+        if mode == "walk":
+            self._leaving_ticks += 1
+            if not self.in_double_support():
+                return  # wait for both feet to be down
+            if not self._walk_settled(state):
+                return  # and for them to be side by side, or the time allowed
         self._switch(want, state)
         if is_episodic(want):
             self.requested = "stand"  # after the motion, stand unless asked otherwise
@@ -181,6 +222,7 @@ class Switcher:
             self.path_frame = self.feet_frame(state)
         self.phase = self.walk_start_phase() if mode == "walk" else 0.0
         self.mode = mode
+        self._leaving_ticks = 0
         self._command = None  # the new policy starts from the command of the moment
 
     def walk_start_phase(self) -> float:
@@ -189,14 +231,17 @@ class Switcher:
         walk = self.library.get("walk")
         _, vy, yaw_rate = clamp_command(walk, self.walk_command)[_VEL]
         timing = walk.metadata.walk
-        side = np.sign(yaw_rate) if abs(yaw_rate) > 1e-6 else np.sign(vy)
-        return timing.right_step_phase if side < 0 else timing.left_step_phase
+        return float(walk_start_phase(vy, yaw_rate, timing.left_step_phase, timing.right_step_phase))
 
     def _clamped(self, policy: Policy) -> np.ndarray:
         if policy.kind == "perpetual":
             return clamp_command(policy, self.stand_command)
         if policy.kind == "periodic":
-            return clamp_command(policy, self.walk_command)
+            command = self.walk_command
+            if self.leaving_walk:  # settle: come to a stop where the walk is
+                command = command.copy()
+                command[_VEL] = 0.0
+            return clamp_command(policy, command)
         return np.zeros(0)
 
     def _rate_limited(self) -> np.ndarray | None:

@@ -147,11 +147,12 @@ class PuppetEnv:
         rng, task, n = self.rng, self.task, ids.size
         self.command[ids] = self.command_target[ids] = self._sample_commands(n)
         self.command_timer[ids] = task.sample_command_hold(rng, n)
-        self.phase[ids] = task.initial_phase(rng, n)
+        phase = task.initial_phase(rng, n)
         frame = np.zeros((n, 3))
         frame[:, 2] = rng.uniform(-np.pi, np.pi, n)
         self.path_frame[ids] = frame
-        ref, history = task.start_state(rng, frame, self.phase[ids], self.command[ids])
+        ref, history = task.start_state(rng, frame, phase, self.command[ids])  # may move a phase
+        self.phase[ids] = phase
         q = np.clip(ref.q + rng.normal(0, self.cfg.init_joint_noise, ref.q.shape), ROBOT.lower, ROBOT.upper)
         qpos = ref.qpos(self.model.qpos0, self.index.qpos)
         qpos[:, self.index.qpos] = q

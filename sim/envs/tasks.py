@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.phase import walk_start_phase
 from puppet.robot import POLICY_DT
 from sim.envs.rewards import WeightBoost
 
@@ -33,6 +34,15 @@ def _uniform_commands(ctype, rng: np.random.Generator, n: int, p_default: float,
         out = np.where(rng.random((n, lo.size)) < p_edge, edge, out)
     keep_default = rng.random((n, lo.size)) < p_default
     return np.where(keep_default, ctype.default().to_array(), out)
+
+
+def _other_starts(rng: np.random.Generator, n: int, p: float) -> np.ndarray | None:
+    """Which of ``n`` episodes start from the other policy's state (probability ``p``), or None
+    for none. At p = 0 nothing is drawn, so a run without such starts keeps its sequence."""
+    if p <= 0.0:
+        return None
+    mask = rng.random(n) < p
+    return mask if mask.any() else None
 
 
 class Task:
@@ -72,10 +82,8 @@ class StandTask(Task):
 
     def start_state(self, rng, frame, phase, command):
         ref, _ = super().start_state(rng, frame, phase, command)
-        if self.walk_start_probability <= 0.0:  # no extra draws: a run without keeps its sequence
-            return ref, None
-        moving = rng.random(len(ref)) < self.walk_start_probability
-        if not moving.any():
+        moving = _other_starts(rng, len(ref), self.walk_start_probability)
+        if moving is None:
             return ref, None
         walk, walk_history = self.walk_handover(rng, frame[moving])
         history = None
@@ -120,7 +128,14 @@ class StandTask(Task):
 
 
 class WalkTask(Task):
-    """Periodic: walking at random path velocities with head commands."""
+    """Periodic: walking at random path velocities with head commands.
+
+    With probability ``stand_start_probability`` an episode starts instead from the standing
+    reference at a random standing command, at rest, with the phase where the switcher starts a
+    walk (the step on the side of the turn): the state a walk begins from in use. Walking that
+    only ever starts on its own reference, mid-stride and moving, meets a start from rest first
+    in use, and in the handover trials most of its falls came 1-2 s after one.
+    """
 
     kind = "periodic"
     command_type = WalkCommand
@@ -129,6 +144,7 @@ class WalkTask(Task):
     boosts: tuple[WeightBoost, ...] = ()
     default_command_probability = 0.15
     edge_command_probability = 0.0
+    stand_start_probability = 0.0  # per episode (training's --stand-start-probability)
 
     def __init__(self):
         from sim.export import walk_timing
@@ -138,6 +154,24 @@ class WalkTask(Task):
         # The phase rate is the table the policy file carries, so the runtime drives the
         # phase exactly as training did.
         self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
+        self._standing = None  # the standing reference, built on the first stand start
+
+    def start_state(self, rng, frame, phase, command):
+        """As Task's; a stand start also moves its entry of ``phase`` (in place) to the walk's
+        start phase for its command."""
+        ref, _ = super().start_state(rng, frame, phase, command)
+        still = _other_starts(rng, len(ref), self.stand_start_probability)
+        if still is None:
+            return ref, None
+        if self._standing is None:
+            from sim.reference.standing import StandingReference
+
+            self._standing = StandingReference()
+        stand = _uniform_commands(StandCommand, rng, int(still.sum()), StandTask.default_command_probability)
+        names = WalkCommand.names()
+        vy, yaw_rate = command[still, names.index("vy")], command[still, names.index("yaw_rate")]
+        phase[still] = walk_start_phase(vy, yaw_rate, self.timing.left_step_phase, self.timing.right_step_phase)
+        return ref.where(still, self._standing.evaluate(frame[still], stand)), None
 
     def sample_commands(self, rng, n):
         cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability,
