@@ -11,9 +11,9 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
   trained rate), and the switch waits for a window with the torso below
   ``settled_speed`` and the feet side by side (``settled_feet_offset``), for at
   most ``settle_timeout``. Standing does not step, and it takes over badly from a
-  stride: in 40 handover trials no standing policy fell within 3 s of any of 127
-  switches made below 0.2 m/s, and 30 of 296 made faster were followed by a fall.
-  In 100 handover trials this raised survival from 32 % to 57 %.
+  stride: in handover trials it fell within 3 s of none of 127 switches made
+  below 0.2 m/s and of 30 of 296 made faster. Settling raised the survival of
+  100 handover trials from 32 % to 57 % (docs/reliability.md).
   ``settle_timeout=0`` is the paper's rule alone.
 * An episodic motion runs to its end (phase 1) and then forces standing; other
   requests meanwhile are ignored. An episodic request starts a motion once
