@@ -8,13 +8,13 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 110.0
+budget_minutes: 80.0
 save_every: 10
 curriculum_iterations: 1500
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/walking
 init_actor: policies/checkpoints/walking/warmstart.pt
 critic_warmup_iterations: 10
@@ -23,3 +23,8 @@ symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
 small_disturbance_gain: 1.5
+default_command_probability: null
+edge_command_probability: 0.0
+walk_start_probability: 0.0
+walk_start_bank: ''
+stand_start_probability: 0.3
