@@ -162,6 +162,7 @@ from dataclasses import replace
 
 from puppet.control.disturbance import SHORT_LARGE, SHORT_SMALL
 from puppet.policy.library import PolicyLibrary
+from puppet.onboard.switcher import Switcher
 from sim import evaluate_figures as ef
 from sim.evaluate import main
 
@@ -209,7 +210,9 @@ def test_jump_torque_stays_within_the_velocity_dependent_limits(policies, tmp_pa
     assert max(r["at_limit"].values()) > 0.0  # the saturating jump reaches its limits
 
 
-def test_action_continuity_is_measured_at_the_switch_ticks(policies, tmp_path):
+def test_action_continuity_is_measured_at_the_switch_ticks(policies, tmp_path, monkeypatch):
+    # The paper's rule alone: these test policies fall within a second, before a walk settles.
+    monkeypatch.setitem(Switcher.__init__.__kwdefaults__, "settle_timeout", 0.0)
     r = ef.switching(PolicyLibrary.load(policies), policies, tmp_path, script=SHORT_SCRIPT)
     assert (tmp_path / "switching.png").stat().st_size > 10_000
     series = rows(tmp_path / "switching.csv")

@@ -74,10 +74,11 @@ def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks
     task.walk_bank = HandoverBank.load(bank_file)
     env = PuppetEnv(task, EnvConfig(num_envs=16, seed=4, init_joint_noise=0.0, randomize=False,
                                     disturbances=False))
-    # Every start is a bank state placed so that its feet frame is the episode's path frame.
+    # Every start is a bank state placed so that its feet frame is the episode's path frame (to
+    # within a few mm and mrad: the reset clips the joints to their ranges, which moves a foot).
     feet = env.feet_frame()
-    np.testing.assert_allclose(feet[:, :2], env.path_frame[:, :2], atol=2e-3)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (feet[:, 2] - env.path_frame[:, 2]))), 0.0, atol=2e-3)
+    np.testing.assert_allclose(feet[:, :2], env.path_frame[:, :2], atol=3e-3)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (feet[:, 2] - env.path_frame[:, 2]))), 0.0, atol=3e-3)
     bank = task.walk_bank
     bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)  # as the reset clips
     rows = [int(np.argmin(np.abs(bank_q - q).max(axis=1))) for q in env.q]
