@@ -243,7 +243,8 @@ def test_commands_are_clamped_to_the_trained_ranges(policies):
     names = WalkCommand.names()
     assert cmd[names.index("vx")] == pytest.approx(0.7)
     assert cmd[names.index("yaw_rate")] == pytest.approx(-1.8)
-    assert cmd[names.index("head_yaw")] == pytest.approx(1.2)
+    drive(loop, port, 60, mode="walk", walk=WalkCommand(vx=5.0, yaw_rate=-9.0, head_yaw=3.0))
+    assert loop.switcher.command()[names.index("head_yaw")] == pytest.approx(1.2)  # swept from standing's
     stand = loop.library.get("stand")
     bad = StandCommand(torso_height=float("nan"), torso_pitch=2.0).to_array()
     out = clamp_command(stand, bad)
@@ -270,19 +271,53 @@ def test_commands_reach_the_policy_at_most_at_the_trained_rate(policies):
     assert steps[0, names.index("head_yaw")] == pytest.approx(step[names.index("head_yaw")])
     np.testing.assert_allclose(seen[-1], jump.to_array())  # a full sweep within 1 s
     # Commands that already sweep at the rate, as training's and the evaluation's do, pass
-    # bit for bit, and a policy switch takes the command of the moment.
+    # bit for bit.
     current, target = seen[-1], StandCommand(torso_height=0.36, head_pitch=0.7).to_array()
     for _ in range(40):
         current = sweep(current, target, step)
         drive(loop, port, 1, mode="stand", stand=StandCommand.from_array(current))
         assert np.array_equal(sw.command(), current)
+    # A walk takes over with the velocities of the moment and sweeps on from the standing
+    # head command (next test).
     while sw.mode != "walk":
         drive(loop, port, 1, mode="walk", walk=WalkCommand(vx=0.7, head_yaw=-1.2))
-    assert sw.command()[WalkCommand.names().index("vx")] == 0.7
-    assert sw.command()[WalkCommand.names().index("head_yaw")] == -1.2
+    walk_names = WalkCommand.names()
+    assert sw.command()[walk_names.index("vx")] == 0.7
     drive(loop, port, 1, mode="walk", walk=WalkCommand(vx=-0.5, head_yaw=-1.2))
-    vx_step = sweep_step(WalkCommand.lower(), WalkCommand.upper(), 0.02)[WalkCommand.names().index("vx")]
-    assert sw.command()[WalkCommand.names().index("vx")] == pytest.approx(0.7 - vx_step)
+    vx_step = sweep_step(WalkCommand.lower(), WalkCommand.upper(), 0.02)[walk_names.index("vx")]
+    assert sw.command()[walk_names.index("vx")] == pytest.approx(0.7 - vx_step)
+
+
+HEAD = ("head_height", "head_roll", "head_pitch", "head_yaw")
+
+
+def test_the_head_command_carries_over_between_standing_and_walking(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    sw.settle_timeout = 0.0  # the paper's rule: the switch comes at the next double support
+    stand = StandCommand(head_pitch=-0.6, head_yaw=0.8, head_height=-0.05)
+    walk = WalkCommand(head_pitch=0.6, head_yaw=-0.8, vx=0.5)
+    drive(loop, port, 60, mode="stand", stand=stand)  # swept to the standing head
+    stand_head = [stand.to_array()[StandCommand.names().index(n)] for n in HEAD]
+    walk_head = [walk.to_array()[WalkCommand.names().index(n)] for n in HEAD]
+    step = sweep_step(WalkCommand.lower(), WalkCommand.upper(), 0.02)
+    head = [WalkCommand.names().index(n) for n in HEAD]
+    drive(loop, port, 1, mode="walk", stand=stand, walk=walk)
+    assert sw.mode == "walk"
+    cmd = sw.command()
+    # One tick's sweep from the standing head towards the walk's; the velocity as requested.
+    np.testing.assert_allclose(cmd[head], stand_head + np.sign(np.subtract(walk_head, stand_head)) * step[head])
+    assert cmd[WalkCommand.names().index("vx")] == 0.5
+    drive(loop, port, 60, mode="walk", stand=stand, walk=walk)
+    np.testing.assert_allclose(sw.command()[head], walk_head)  # swept there within a second
+    # Back to standing: the standing head starts from the walk's.
+    while sw.mode == "walk":
+        drive(loop, port, 1, mode="stand", stand=stand, walk=walk)
+    cmd = sw.command()
+    step = sweep_step(StandCommand.lower(), StandCommand.upper(), 0.02)
+    head = [StandCommand.names().index(n) for n in HEAD]
+    np.testing.assert_allclose(cmd[head], walk_head + np.sign(np.subtract(stand_head, walk_head)) * step[head])
+    np.testing.assert_array_equal(cmd[[4, 5, 6, 7]], stand.to_array()[[4, 5, 6, 7]])
 
 
 def test_missing_mode_is_reported_and_ignored(tmp_path):

@@ -22,9 +22,10 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
 * Commands are clamped to the active policy's trained ranges and reach it at most
   at the trained rate (``puppet.control.commands.sweep``: a field's full range per
   second). A policy takes over with the command of the moment, as a training
-  episode starts; after that a jump in what arrives (the engine's head kinematics
-  at a joint limit, a remote client's step) becomes a sweep, and a command that
-  already moves no faster passes unchanged.
+  episode starts, except that between standing and walking the head command
+  carries over and sweeps from there; after that a jump in what arrives (the
+  engine's head kinematics at a joint limit, a remote client's step) becomes a
+  sweep, and a command that already moves no faster passes unchanged.
 * Leaving a walk, the path frame restarts on the feet, where standing and the
   episodic motions start in training. A walk's frame runs ahead of a robot that
   lags its command, as far as the projection allows (0.25 m, 0.6 rad), and from
@@ -62,7 +63,10 @@ log = logging.getLogger(__name__)
 
 DT = POLICY_DT
 _WALK = WalkCommand.names()
+_STAND = StandCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
+# The head fields both commands carry, as (standing index, walking index) pairs.
+_HEAD = [(_STAND.index(n), _WALK.index(n)) for n in _STAND if n in _WALK]
 SETTLED_FEET_OFFSET = 0.04  # m, the feet's fore-and-aft distance that counts as side by side
 SETTLED_SPEED = 0.2  # m/s, the torso's horizontal speed that counts as stopped
 SETTLE_TIMEOUT = 2.0  # s from the request: enough to stop from full speed and close a stride
@@ -221,9 +225,25 @@ class Switcher:
         if self.mode == "walk":
             self.path_frame = self.feet_frame(state)
         self.phase = self.walk_start_phase() if mode == "walk" else 0.0
+        first = self._takeover_command(mode)
         self.mode = mode
         self._leaving_ticks = 0
-        self._command = None  # the new policy starts from the command of the moment
+        self._command = first
+
+    def _takeover_command(self, mode: str) -> np.ndarray | None:
+        """The first command of the policy taking over in ``mode``, or None for the command of the
+        moment (as a training episode starts). Between standing and walking the head fields
+        start where the outgoing policy's were, and the rate limit sweeps them on to the
+        request: a head command that jumps at the switch swings the head as the first step
+        begins. In 200 walk starts from standing with unrelated head commands, walking fell
+        after 9 with the jump and after 2 with the head carried over (docs/onboard.md)."""
+        policy, previous = self.library.get(mode), self._command
+        if previous is None or policy is None or {self.mode, mode} != {"stand", "walk"}:
+            return None
+        first = self._clamped(policy).copy()
+        for s, w in _HEAD:
+            first[w if mode == "walk" else s] = previous[s if mode == "walk" else w]
+        return clamp_command(policy, first)
 
     def walk_start_phase(self) -> float:
         """The phase a walk starts at: the step on the side of the turn (then of the lateral
