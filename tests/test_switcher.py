@@ -317,7 +317,8 @@ def test_the_head_command_carries_over_between_standing_and_walking(policies):
     step = sweep_step(StandCommand.lower(), StandCommand.upper(), 0.02)
     head = [StandCommand.names().index(n) for n in HEAD]
     np.testing.assert_allclose(cmd[head], walk_head + np.sign(np.subtract(stand_head, walk_head)) * step[head])
-    np.testing.assert_array_equal(cmd[[4, 5, 6, 7]], stand.to_array()[[4, 5, 6, 7]])
+    torso = [i for i, n in enumerate(StandCommand.names()) if n not in HEAD]
+    np.testing.assert_array_equal(cmd[torso], stand.to_array()[torso])
 
 
 def test_missing_mode_is_reported_and_ignored(tmp_path):

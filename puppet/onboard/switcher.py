@@ -65,8 +65,9 @@ DT = POLICY_DT
 _WALK = WalkCommand.names()
 _STAND = StandCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
-# The head fields both commands carry, as (standing index, walking index) pairs.
-_HEAD = [(_STAND.index(n), _WALK.index(n)) for n in _STAND if n in _WALK]
+# The head fields both commands carry, at their positions in each.
+_HEAD_NAMES = [n for n in _STAND if n in _WALK]
+_HEAD = {"stand": [_STAND.index(n) for n in _HEAD_NAMES], "walk": [_WALK.index(n) for n in _HEAD_NAMES]}
 SETTLED_FEET_OFFSET = 0.04  # m, the feet's fore-and-aft distance that counts as side by side
 SETTLED_SPEED = 0.2  # m/s, the torso's horizontal speed that counts as stopped
 SETTLE_TIMEOUT = 2.0  # s from the request: enough to stop from full speed and close a stride
@@ -241,8 +242,7 @@ class Switcher:
         if previous is None or policy is None or {self.mode, mode} != {"stand", "walk"}:
             return None
         first = self._clamped(policy).copy()
-        for s, w in _HEAD:
-            first[w if mode == "walk" else s] = previous[s if mode == "walk" else w]
+        first[_HEAD[mode]] = previous[_HEAD[self.mode]]
         return clamp_command(policy, first)
 
     def walk_start_phase(self) -> float:
