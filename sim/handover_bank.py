@@ -1,20 +1,32 @@
-"""States the walking policy hands standing over in, recorded once, for standing's walk starts.
+"""States one policy hands the other over in, recorded once, for the other's training starts.
 
-The switcher (puppet.onboard.switcher) leaves a walk when the walking phase enters a
-double-support window, and standing takes over from whatever state the *walking policy* has
-reached there: its real foot placement, its momentum, its lean. The walking reference's
-double-support states (StandTask's other walk start) have the reference's momentum but its
-ideal feet. This module runs the walking policy file in the training environment of walking
-(its randomisation, no random pushes, commands over their full ranges) and records the state at
-each window's first tick after ``min_walk_seconds`` of walking, in the coordinates of the feet
-frame there; a standing episode then starts from one of them, placed on its own path frame.
+Between standing and walking the switcher (puppet.onboard.switcher) hands over from whatever
+state the outgoing *policy* has reached, not from its reference:
+
+- walk -> stand: when the walking phase enters a double-support window, with the walking
+  policy's real foot placement, momentum and lean. The walking reference's double-support
+  states (StandTask's other walk start) have the reference's momentum but its ideal feet.
+  The recorder walks the walking policy file and keeps the state at each window's first tick
+  after ``min_seconds`` of walking, in the coordinates of the feet frame there.
+- stand -> walk: at once, with the standing policy's sway, action history and filter state
+  and on standing's path frame. The standing reference at rest (WalkTask's other stand start)
+  has none of them. The recorder stands the standing policy file and keeps states at random
+  ticks (on average one per STAND_PICK_SECONDS per robot) after ``min_seconds`` of standing,
+  in the coordinates of the standing path frame.
+
+Both run in the training environment of the recorded policy (its randomisation, no random
+pushes, commands over their full ranges); an episode of the other task then starts from one of
+the states, placed on its own path frame.
 
     python -m sim.handover_bank policies/preliminary/walking.onnx --out policies/checkpoints/standing/handover_bank.npz
+    python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
 
-The file (numpy .npz) holds the RefState fields, the walking policy's two last actions (the
-standing policy's first observation holds them) and the low-level filter's state (the
-runtime's control runs on through a switch, so the setpoints go on from the walk's), the
-walking command at each handover, and a JSON ``meta`` entry: robot hash, walking policy file and provenance, seed, walk time.
+The file (numpy .npz) holds the RefState fields, the outgoing policy's two last actions (the
+incoming policy's first observation holds them) and the low-level filter's state (the
+runtime's control runs on through a switch, so the setpoints go on from the outgoing
+policy's), the outgoing policy's command at each handover, and a JSON ``meta`` entry: format,
+robot hash, the mode handed over from (``from_mode``: walk or stand; walk where absent, as in
+the first banks), the policy file and its provenance, seed, time before a handover.
 """
 
 from __future__ import annotations
@@ -28,13 +40,16 @@ from pathlib import Path
 
 import numpy as np
 
-from puppet.control.commands import WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.rotations import quat_from_yaw, quat_mul, rotate
 from puppet.robot import POLICY_DT, ROBOT
 from sim.reference.state import RefState
 
 log = logging.getLogger("sim.handover_bank")
 FORMAT_VERSION = 1
+# The command each handover's outgoing mode runs on, by ``from_mode``.
+COMMAND_TYPES = {"walk": WalkCommand, "stand": StandCommand}
+STAND_PICK_SECONDS = 2.0  # mean time between two recorded standing states of one robot
 
 
 class HandoverBankError(ValueError):
@@ -97,21 +112,32 @@ class ControlHistory:
 
 @dataclass
 class HandoverBank:
-    """N handover states in the coordinates of the feet frame at the handover."""
+    """N handover states in the coordinates of the frame the incoming policy takes over on
+    (walk -> stand: the feet frame at the handover; stand -> walk: standing's path frame)."""
 
     states: RefState
-    history: ControlHistory  # the walking policy's last actions and the low-level filter's state
-    command: np.ndarray  # (N, C) the walking command at each handover
+    history: ControlHistory  # the outgoing policy's last actions and the low-level filter's state
+    command: np.ndarray  # (N, C) the outgoing policy's command at each handover
     meta: dict
 
     def __len__(self) -> int:
         return len(self.states)
 
-    def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, ControlHistory]:
-        """One state per row of ``frame`` (N, 3), drawn uniformly, placed on that frame, and
-        its control history."""
+    @property
+    def policy(self) -> str:
+        """The policy file the states were recorded with."""
+        return self.meta.get("policy", self.meta.get("walking_policy", "?"))
+
+    @property
+    def from_mode(self) -> str:
+        """The mode handed over from: walk or stand."""
+        return self.meta.get("from_mode", "walk")
+
+    def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, np.ndarray, ControlHistory]:
+        """One state per row of ``frame`` (N, 3), drawn uniformly, placed on that frame, the
+        outgoing policy's command there and its control history."""
         idx = rng.integers(0, len(self), len(frame))
-        return from_frame(self.states.take(idx), frame), self.history.take(idx)
+        return from_frame(self.states.take(idx), frame), self.command[idx], self.history.take(idx)
 
     def save(self, path: Path | str) -> None:
         path = Path(path)
@@ -157,9 +183,12 @@ class HandoverBank:
         if meta.get("robot_hash") != ROBOT.hash():
             raise HandoverBankError(path, "meta.robot_hash", f"{meta.get('robot_hash')!r}, this robot is "
                                     f"{ROBOT.hash()!r} (record the bank again for this robot)")
+        from_mode = meta.get("from_mode", "walk")
+        if from_mode not in COMMAND_TYPES:
+            raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(COMMAND_TYPES)}")
         J = ROBOT.num_joints
         widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "filter_z1": J, "filter_z2": J,
-                  "command": len(WalkCommand.names())}
+                  "command": len(COMMAND_TYPES[from_mode].names())}
         n = None
         for name, width in widths.items():
             if name not in arrays:
@@ -187,52 +216,58 @@ class HandoverBank:
 
 
 def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_envs: int = 128,
-           min_walk_seconds: float = 2.0, num_threads: int = 2) -> HandoverBank:
-    """Walk the policy at ``policy_path`` in walking's training environment and record
-    ``states`` handover states (see the module docstring)."""
+           min_seconds: float = 2.0, num_threads: int = 2) -> HandoverBank:
+    """Run the walking or standing policy at ``policy_path`` in its training environment and
+    record ``states`` handover states to the other (see the module docstring)."""
     from puppet.policy.policy import Policy
     from sim.envs.env import EnvConfig, PuppetEnv
-    from sim.envs.tasks import WalkTask
+    from sim.envs.tasks import StandTask, WalkTask
 
     policy = Policy(policy_path)  # checks the file and its robot
-    if policy.kind != "periodic":
-        raise ValueError(f"{policy_path}: a {policy.kind} policy; the bank needs the walking policy")
-    timing = policy.metadata.walk
-    env = PuppetEnv(WalkTask(), EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads,
-                                          disturbances=False))
+    from_mode = {"periodic": "walk", "perpetual": "stand"}.get(policy.kind)
+    if from_mode is None:
+        raise ValueError(f"{policy_path}: a {policy.kind} policy; the bank needs the walking or the standing policy")
+    walking = from_mode == "walk"
+    env = PuppetEnv(WalkTask() if walking else StandTask(),
+                    EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads, disturbances=False))
     session, name = policy.session, policy.session.get_inputs()[0].name
+    pick_rng = np.random.default_rng([seed, 1])  # standing's random ticks, apart from the env's draws
     # At least one tick: a robot reset in this tick starts at the reference, not the policy's.
-    min_steps = max(1, int(round(min_walk_seconds / POLICY_DT)))
+    min_steps = max(1, int(round(min_seconds / POLICY_DT)))
     max_ticks = min_steps + int(round(600.0 / POLICY_DT))
-    was_in = timing.in_double_support(env.phase)
+    timing = policy.metadata.walk
+    was_in = timing.in_double_support(env.phase) if walking else None
     obs = env.observations()[0]
     local, history, commands, got, ticks = [], [], [], 0, 0
     while got < states:
         if ticks >= max_ticks:
             raise RuntimeError(f"{policy_path}: {got} of {states} handover states after "
-                               f"{ticks * POLICY_DT:.0f} s; does the policy walk {min_walk_seconds} s?")
+                               f"{ticks * POLICY_DT:.0f} s; does the policy {from_mode} {min_seconds} s?")
         a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
         (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
         ticks += 1
-        now_in = timing.in_double_support(env.phase)
-        ids = np.nonzero(now_in & ~was_in & (env.episode_length >= min_steps))[0]
-        was_in = now_in
+        if walking:  # the first tick of a double-support window
+            now_in = timing.in_double_support(env.phase)
+            picked, was_in = now_in & ~was_in, now_in
+        else:
+            picked = pick_rng.random(num_envs) < POLICY_DT / STAND_PICK_SECONDS
+        ids = np.nonzero(picked & (env.episode_length >= min_steps))[0]
         if ids.size:
             pos, quat, linvel, angvel = (x[ids] for x in env.torso())
             world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
                              env.foot_contact()[ids])
-            local.append(to_frame(world, env.feet_frame()[ids]))
+            local.append(to_frame(world, (env.feet_frame() if walking else env.path_frame)[ids]))
             f = env.lowlevel.filter
             history.append(ControlHistory(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1),
                                           np.stack([f.z1[ids], f.z2[ids]], axis=1)))
             commands.append(env.command[ids].copy())
             got += ids.size
         if ticks % 250 == 0:
-            log.info("%.0f s walked per robot, %d of %d handover states", ticks * POLICY_DT, got, states)
+            log.info("%.0f s per robot, %d of %d handover states", ticks * POLICY_DT, got, states)
     env.close()
-    meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "walking_policy": str(policy_path),
-            "walking_provenance": policy.metadata.provenance, "seed": seed, "num_envs": num_envs,
-            "min_walk_seconds": min_walk_seconds}
+    meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "from_mode": from_mode,
+            "policy": str(policy_path), "provenance": policy.metadata.provenance, "seed": seed,
+            "num_envs": num_envs, "min_seconds": min_seconds}
     return HandoverBank(RefState.concatenate(local).take(slice(0, states)),
                         ControlHistory(*(np.concatenate([getattr(h, k) for h in history])[:states]
                                          for k in ("actions", "filter_state"))),
@@ -242,18 +277,18 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
 def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     p = argparse.ArgumentParser(prog="python -m sim.handover_bank", description=__doc__.split("\n\n")[0])
-    p.add_argument("policy", help="the walking policy file (.onnx)")
+    p.add_argument("policy", help="the walking or the standing policy file (.onnx): the mode handed over from")
     p.add_argument("--out", required=True, help="the bank file to write (.npz)")
     p.add_argument("--states", type=int, default=4096, help="handover states to record (default 4096)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=128)
-    p.add_argument("--min-walk-seconds", type=float, default=2.0,
-                   help="walking time before a window counts as a handover (default 2)")
+    p.add_argument("--min-seconds", type=float, default=2.0,
+                   help="time walked or stood before a state counts as a handover (default 2)")
     p.add_argument("--threads", type=int, default=2)
     a = p.parse_args(argv)
-    if a.states < 1 or a.num_envs < 1 or a.min_walk_seconds < 0:
-        p.error("--states and --num-envs must be at least 1, --min-walk-seconds at least 0")
-    bank = record(a.policy, a.states, seed=a.seed, num_envs=a.num_envs, min_walk_seconds=a.min_walk_seconds,
+    if a.states < 1 or a.num_envs < 1 or a.min_seconds < 0:
+        p.error("--states and --num-envs must be at least 1, --min-seconds at least 0")
+    bank = record(a.policy, a.states, seed=a.seed, num_envs=a.num_envs, min_seconds=a.min_seconds,
                   num_threads=a.threads)
     bank.save(a.out)
     speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)

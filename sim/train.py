@@ -108,6 +108,10 @@ class TrainConfig:
     # the walk's start phase (sim.envs.tasks.WalkTask), as every walk starts in use, instead of
     # mid-stride on its own reference. A resumed run keeps its own unless the flag is given again.
     stand_start_probability: float = 0.0
+    # Walking: a handover bank from standing (sim.handover_bank) that those stand starts come
+    # from, states the standing policy reached with its action history, instead of the standing
+    # reference at rest. Empty: the reference's.
+    stand_start_bank: str = ""
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -121,7 +125,7 @@ class TrainConfig:
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
              "small_disturbance_gain": 1.0, "default_command_probability": None,
              "edge_command_probability": 0.0, "walk_start_probability": 0.0,
-             "walk_start_bank": "", "stand_start_probability": 0.0}
+             "walk_start_bank": "", "stand_start_probability": 0.0, "stand_start_bank": ""}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -329,12 +333,15 @@ class Trainer:
                     raise SystemExit(f"{flag}: only standing starts from walking, not {self.cfg.task}")
         else:
             task.walk_start_probability = p_walk
-            task.walk_bank = self._walk_start_bank()
+            task.walk_bank = self._start_bank("walk", self.cfg.walk_start_bank)
         if not hasattr(task, "stand_start_probability"):
-            if p_stand > 0.0:
-                raise SystemExit(f"--stand-start-probability: only walking starts from standing, not {self.cfg.task}")
+            for flag, given in (("--stand-start-probability", p_stand > 0.0),
+                                ("--stand-start-bank", bool(self.cfg.stand_start_bank))):
+                if given:
+                    raise SystemExit(f"{flag}: only walking starts from standing, not {self.cfg.task}")
         else:
             task.stand_start_probability = p_stand
+            task.stand_bank = self._start_bank("stand", self.cfg.stand_start_bank)
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -345,19 +352,23 @@ class Trainer:
             task.default_command_probability = p_default
         task.edge_command_probability = p_edge
 
-    def _walk_start_bank(self):
-        """The run's handover bank, or None (a run given one without walk starts is refused when
-        it starts training: a resumed run's probability is only known once it is loaded)."""
+    def _start_bank(self, from_mode: str, path: str):
+        """The run's handover bank from ``from_mode`` (walk or stand) at ``path``, or None for
+        none (a run given one without such starts is refused when it starts training: a resumed
+        run's probability is only known once it is loaded)."""
         from sim.handover_bank import HandoverBank, HandoverBankError
 
-        if not self.cfg.walk_start_bank:
+        if not path:
             return None
+        flag = f"--{from_mode}-start-bank"
         try:
-            bank = HandoverBank.load(self.cfg.walk_start_bank)
+            bank = HandoverBank.load(path)
         except HandoverBankError as e:
-            raise SystemExit(f"--walk-start-bank: {e}") from None
-        log.info("walk starts from %s: %d states of %s", self.cfg.walk_start_bank, len(bank),
-                 bank.meta.get("walking_policy"))
+            raise SystemExit(f"{flag}: {e}") from None
+        if bank.from_mode != from_mode:
+            raise SystemExit(f"{flag}: {path}: meta.from_mode: {bank.from_mode!r}, this run starts from "
+                             f"{from_mode!r} (record the bank with the {from_mode}ing policy)")
+        log.info("%s starts from %s: %d states of %s", from_mode, path, len(bank), bank.policy)
         return bank
 
     def _set_symmetry(self) -> None:
@@ -448,9 +459,11 @@ class Trainer:
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
-        if cfg.walk_start_bank and cfg.walk_start_probability <= 0.0:
-            raise SystemExit(f"--walk-start-bank {cfg.walk_start_bank}: no episode starts from walking; give "
-                             "--walk-start-probability above 0, or --walk-start-bank '' to drop the bank")
+        for mode, bank, p in (("walk", cfg.walk_start_bank, cfg.walk_start_probability),
+                              ("stand", cfg.stand_start_bank, cfg.stand_start_probability)):
+            if bank and p <= 0.0:
+                raise SystemExit(f"--{mode}-start-bank {bank}: no episode starts from {mode}ing; give "
+                                 f"--{mode}-start-probability above 0, or --{mode}-start-bank '' to drop the bank")
         (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
         start_wall = time.time()
@@ -603,6 +616,11 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                    help="walking: the probability that an episode starts from the standing reference at "
                         "rest, at the phase a walk starts at in use, instead of mid-stride (fresh runs: "
                         f"{d.stand_start_probability}; resumed runs: the run's own)")
+    p.add_argument("--stand-start-bank", default=None, metavar="FILE",
+                   help="walking: start those stand starts from this handover bank recorded with the "
+                        "standing policy (python -m sim.handover_bank), states it reached with its action "
+                        "history, instead of the standing reference at rest; '' for the reference's "
+                        "(fresh runs: the reference's; resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")

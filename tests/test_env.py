@@ -8,6 +8,7 @@ import pytest
 import puppet.control.lowlevel as lowlevel
 import puppet.control.observation as observation
 import sim.envs.env as env_module
+from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.rotations import rotate_inverse
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
@@ -463,17 +464,22 @@ def test_walk_starts_begin_standing_at_a_walks_double_support_with_its_momentum(
     assert np.median(np.linalg.norm(linvel[~at_rest, :2], axis=1)) > 0.1  # moving, as a walk ends
     feet_z = np.stack([env.physics.sensor("left_foot_pos")[:, 2], env.physics.sensor("right_foot_pos")[:, 2]])
     assert np.all(feet_z > 0.015) and np.all(feet_z < 0.06)  # both feet down in every start
+    # The standing command's head begins at the walk's, the other fields as drawn.
+    head = [StandCommand.names().index(n) for n in ("head_height", "head_roll", "head_pitch", "head_yaw")]
+    np.testing.assert_array_equal(env.command[at_rest], env.command_target[at_rest])
+    assert np.all(np.any(env.command[~at_rest][:, head] != env.command_target[~at_rest][:, head], axis=1))
+    np.testing.assert_array_equal(np.delete(env.command, head, axis=1), np.delete(env.command_target, head, axis=1))
     env.close()
 
     # The handover states lie in double support, a fifth of a gait cycle (the tabulated contact
     # flag is interpolated, so a few right at a window's start read as not yet down).
-    ref, history = task.walk_handover(np.random.default_rng(0), np.zeros((500, 3)))
+    ref, walk_command, history = task.walk_handover(np.random.default_rng(0), np.zeros((500, 3)))
     assert history is None  # the reference has no actions: the start pose counts as held
     assert np.mean(ref.contact.all(axis=1)) > 0.95
+    assert walk_command.shape == (500, len(WalkCommand.names()))
 
 
 def test_stand_starts_begin_walking_at_rest_at_the_switchers_start_phase():
-    from puppet.control.commands import WalkCommand
     from sim.envs.tasks import WalkTask
 
     task = WalkTask()
@@ -494,7 +500,20 @@ def test_stand_starts_begin_walking_at_rest_at_the_switchers_start_phase():
     assert len(set(np.round(env.phase[~at_rest], 6))) > 10  # the others start anywhere in the cycle
     feet_z = np.stack([env.physics.sensor("left_foot_pos")[:, 2], env.physics.sensor("right_foot_pos")[:, 2]])
     assert np.all(feet_z[:, at_rest] > 0.015) and np.all(feet_z[:, at_rest] < 0.06)  # standing: both down
+    # As the switcher does, a stand start's head command begins at the standing command's and
+    # the rate limit sweeps it on to the episode's; the other fields begin as drawn.
+    head = [names.index(n) for n in ("head_height", "head_roll", "head_pitch", "head_yaw")]
+    rest = [i for i in range(len(names)) if i not in head]
+    np.testing.assert_array_equal(env.command[:, rest], env.command_target[:, rest])
+    np.testing.assert_array_equal(env.command[~at_rest], env.command_target[~at_rest])
+    assert np.all(np.any(env.command[at_rest][:, head] != env.command_target[at_rest][:, head], axis=1))
+    before = np.abs(env.command - env.command_target)[:, head].max()
+    env.step(np.zeros((env.num_envs, ROBOT.num_joints)))
+    assert 0 < np.abs(env.command - env.command_target)[:, head].max() < before
     env.close()
+    stand, stand_command, history = task.stand_handover(np.random.default_rng(1), np.zeros((50, 3)))
+    assert history is None  # the reference has no actions: the start pose counts as held
+    np.testing.assert_array_equal(stand.q, task._standing.evaluate(np.zeros((50, 3)), stand_command).q)
 
 
 @pytest.mark.parametrize("task, flag, field, other, refusal", [

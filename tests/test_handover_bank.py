@@ -1,5 +1,6 @@
-"""The handover bank: states the walking policy reaches at a double-support window, recorded
-once, and standing's walk starts placed on the standing path frame from them."""
+"""The handover banks: states the walking policy reaches at a double-support window and states
+the standing policy holds, recorded once, and the other task's starts placed on its own path
+frame from them."""
 
 import json
 import re
@@ -9,26 +10,35 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from puppet.control.commands import WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand
 from puppet.control.lowlevel import LowPassFilter, action_to_target, target_to_action
 from puppet.control.rotations import quat_from_yaw, quat_mul
 from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
-from sim.envs.tasks import StandTask
+from sim.envs.tasks import StandTask, WalkTask
 from sim.handover_bank import HandoverBank, HandoverBankError, from_frame, record, to_frame
 from sim.reference.state import RefState
 from tests.test_env import train_then_resume
 
 WALKING = Path(__file__).resolve().parents[1] / "policies" / "preliminary" / "walking.onnx"
+STANDING = WALKING.with_name("standing.onnx")
+
+
+def _recorded(tmp_path_factory, policy: Path) -> Path:
+    path = tmp_path_factory.mktemp("bank") / f"{policy.stem}_bank.npz"
+    record(policy, 48, seed=2, num_envs=24, min_seconds=1.0).save(path)
+    return path
 
 
 @pytest.fixture(scope="module")
 def bank_file(tmp_path_factory):
-    bank = record(WALKING, 48, seed=2, num_envs=24, min_walk_seconds=1.0)
-    path = tmp_path_factory.mktemp("bank") / "bank.npz"
-    bank.save(path)
-    return path
+    return _recorded(tmp_path_factory, WALKING)
+
+
+@pytest.fixture(scope="module")
+def standing_bank_file(tmp_path_factory):
+    return _recorded(tmp_path_factory, STANDING)
 
 
 def _random_states(rng, n) -> RefState:
@@ -56,7 +66,7 @@ def test_recorded_states_are_the_walking_policys_at_a_window_start_after_walking
     bank = HandoverBank.load(bank_file)
     assert len(bank) == 48
     timing = Policy(WALKING).metadata.walk
-    assert bank.meta["walking_policy"] == str(WALKING) and bank.meta["robot_hash"] == ROBOT.hash()
+    assert bank.policy == str(WALKING) and bank.from_mode == "walk" and bank.meta["robot_hash"] == ROBOT.hash()
     speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)
     assert np.median(speed) > 0.1  # the walk's momentum, not a standing start
     assert np.mean(bank.states.contact.all(axis=1)) > 0.8  # both feet down at a window's start
@@ -68,21 +78,27 @@ def test_recorded_states_are_the_walking_policys_at_a_window_start_after_walking
     assert vx.min() < -0.1 and vx.max() > 0.3
 
 
+def _started_from(task, bank: HandoverBank) -> tuple[PuppetEnv, list[int]]:
+    """An environment of ``task`` whose every episode started from ``bank``, and the bank row
+    each robot started from (its joints, as the reset clips them)."""
+    env = PuppetEnv(task, EnvConfig(num_envs=16, seed=4, init_joint_noise=0.0, randomize=False,
+                                    disturbances=False))
+    bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)
+    rows = [int(np.argmin(np.abs(bank_q - q).max(axis=1))) for q in env.q]
+    np.testing.assert_allclose(bank_q[rows], env.q, atol=1e-9)
+    return env, rows
+
+
 def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks_actions(bank_file):
     task = StandTask()
     task.walk_start_probability = 1.0
-    task.walk_bank = HandoverBank.load(bank_file)
-    env = PuppetEnv(task, EnvConfig(num_envs=16, seed=4, init_joint_noise=0.0, randomize=False,
-                                    disturbances=False))
+    bank = task.walk_bank = HandoverBank.load(bank_file)
+    env, rows = _started_from(task, bank)
     # Every start is a bank state placed so that its feet frame is the episode's path frame (to
     # within a few mm and mrad: the reset clips the joints to their ranges, which moves a foot).
     feet = env.feet_frame()
     np.testing.assert_allclose(feet[:, :2], env.path_frame[:, :2], atol=3e-3)
     np.testing.assert_allclose(np.angle(np.exp(1j * (feet[:, 2] - env.path_frame[:, 2]))), 0.0, atol=3e-3)
-    bank = task.walk_bank
-    bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)  # as the reset clips
-    rows = [int(np.argmin(np.abs(bank_q - q).max(axis=1))) for q in env.q]
-    np.testing.assert_allclose(bank_q[rows], env.q, atol=1e-9)
     # The walking policy's last actions are the history, and the low-level control goes on from
     # its last target with the filter where the walk left it.
     h = bank.history
@@ -99,6 +115,49 @@ def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks
     assert np.abs(settled.z1 - moving.z1).max() > 1e-3
     _, _, linvel, _ = env.torso()
     assert np.median(np.linalg.norm(linvel[:, :2], axis=1)) > 0.1
+    env.close()
+
+
+def test_recorded_standing_states_are_the_standing_policys_on_its_path_frame(standing_bank_file):
+    bank = HandoverBank.load(standing_bank_file)
+    assert len(bank) == 48 and bank.from_mode == "stand" and bank.policy == str(STANDING)
+    assert bank.command.shape == (48, len(StandCommand.names()))
+    speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)
+    assert np.median(speed) < 0.05  # standing: at most a sway
+    assert np.mean(bank.states.contact.all(axis=1)) > 0.95  # both feet down
+    # On standing's path frame, which follows the feet: the torso stands near its origin.
+    assert np.all(np.linalg.norm(bank.states.torso_pos[:, :2], axis=1) < 0.1)
+    # The commands span the standing ranges: states under many commands, not the default's.
+    pitch = bank.command[:, StandCommand.names().index("head_pitch")]
+    assert pitch.min() < -0.2 and pitch.max() > 0.2
+    # The history is the policy's own control, not a held pose.
+    assert np.abs(bank.history.actions[:, 0] - target_to_action(bank.states.q)).max() > 0.02
+
+
+def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_and_head(standing_bank_file):
+    task = WalkTask()
+    task.stand_start_probability = 1.0
+    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
+    env, rows = _started_from(task, bank)
+    # Placed on the episode's path frame as the state stood on standing's.
+    local = to_frame(RefState(*env.torso(), env.q, env.qdot, env.foot_contact()), env.path_frame)
+    np.testing.assert_allclose(local.torso_pos[:, :2], bank.states.torso_pos[rows, :2], atol=1e-6)
+    # (to within a mm in height: the reset lifts the base until no sole penetrates the floor,
+    # as a standing foot in contact does by a fraction of a mm)
+    np.testing.assert_allclose(local.torso_pos[:, 2], bank.states.torso_pos[rows, 2], atol=1e-3)
+    np.testing.assert_allclose(local.torso_quat, bank.states.torso_quat[rows], atol=1e-6)
+    # The standing policy's last actions and filter state go on into the walk.
+    h = bank.history
+    np.testing.assert_allclose(env.action_prev1, h.actions[rows, 0])
+    np.testing.assert_allclose(env.action_prev2, h.actions[rows, 1])
+    np.testing.assert_allclose(env.lowlevel.filter.z1, h.filter_state[rows, 0])
+    # The walk's head command begins at the standing command's, the velocities as drawn.
+    head = ["head_height", "head_roll", "head_pitch", "head_yaw"]
+    walk_head = [WalkCommand.names().index(n) for n in head]
+    stand_head = [StandCommand.names().index(n) for n in head]
+    np.testing.assert_allclose(env.command[:, walk_head], bank.command[rows][:, stand_head], atol=1e-6)
+    vel = [WalkCommand.names().index(n) for n in ("vx", "vy", "yaw_rate")]
+    np.testing.assert_array_equal(env.command[:, vel], env.command_target[:, vel])
     env.close()
 
 
@@ -129,6 +188,9 @@ def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_f
         "command: dtype <U1, expected numbers": dict(command=np.full((48, 7), "x")),
         "contact: dtype float64, expected bool": dict(contact=np.zeros((48, 2))),
         "torso_quat: not unit quaternions": dict(torso_quat=np.zeros((48, 4))),
+        "meta.from_mode: 'run'; valid: walk, stand": dict(meta=np.array(json.dumps({**meta, "from_mode": "run"}))),
+        # A bank from standing carries standing's command, not walking's.
+        "command: shape (48, 7), expected (N, 8)": dict(meta=np.array(json.dumps({**meta, "from_mode": "stand"}))),
     }
     for expected, change in cases.items():
         with pytest.raises(HandoverBankError, match=re.escape(expected)) as e:
@@ -145,20 +207,30 @@ def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_f
         HandoverBank.load(tmp_path / "absent.npz")
 
 
-def test_training_takes_the_bank_keeps_it_on_resume_and_refuses_it_where_unused(bank_file, tmp_path):
+@pytest.mark.parametrize("task, mode, other", [("standing", "walk", "walking"), ("walking", "stand", "standing")])
+def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(task, mode, other, bank_file,
+                                                                               standing_bank_file, tmp_path):
     from sim.train import Trainer, parse_args
 
-    base = ["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
-            "--checkpoint-dir", str(tmp_path / "standing")]
-    first, resumed = train_then_resume(base, "--walk-start-probability", "0.5", "--walk-start-bank",
-                                       str(bank_file))
-    assert len(first.env.task.walk_bank) == 48
-    assert resumed.cfg.walk_start_bank == str(bank_file) and len(resumed.env.task.walk_bank) == 48
-    with pytest.raises(SystemExit, match="walk-start-probability above 0"):
-        Trainer(parse_args(base[:-1] + [str(tmp_path / "fresh"), "--walk-start-bank", str(bank_file)])[0]).train()
-    with pytest.raises(SystemExit, match="only standing"):
-        Trainer(parse_args(["walking", "--num-envs", "4", "--hidden", "16", "--checkpoint-dir",
-                            str(tmp_path / "walking"), "--walk-start-bank", str(bank_file)])[0])
+    right, wrong = (bank_file, standing_bank_file) if mode == "walk" else (standing_bank_file, bank_file)
+    wrong_mode = "stand" if mode == "walk" else "walk"
+    probability, bank = (f"--{mode}-start-probability", "0.5"), f"--{mode}-start-bank"
+
+    def trainer(name: str, *flags: str, task: str = task) -> Trainer:
+        return Trainer(parse_args([task, "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+                                   "--checkpoint-dir", str(tmp_path / name), *flags])[0])
+
+    base = [task, "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16", "--checkpoint-dir",
+            str(tmp_path / task)]
+    first, resumed = train_then_resume(base, *probability, bank, str(right))
+    assert len(getattr(first.env.task, f"{mode}_bank")) == 48
+    assert getattr(resumed.cfg, f"{mode}_start_bank") == str(right)
+    assert len(getattr(resumed.env.task, f"{mode}_bank")) == 48
+    with pytest.raises(SystemExit, match=f"{mode}-start-probability above 0"):
+        trainer("fresh", bank, str(right)).train()
+    with pytest.raises(SystemExit, match=f"only {task}"):
+        trainer("other", bank, str(right), task=other)
+    with pytest.raises(SystemExit, match=f"meta.from_mode: '{wrong_mode}', this run starts from '{mode}'"):
+        trainer("wrong", *probability, bank, str(wrong))
     with pytest.raises(SystemExit, match="absent.npz: file: not found"):
-        Trainer(parse_args(base[:-1] + [str(tmp_path / "other"), "--walk-start-probability", "0.5",
-                                         "--walk-start-bank", str(tmp_path / "absent.npz")])[0])
+        trainer("absent", *probability, bank, str(tmp_path / "absent.npz"))

@@ -144,6 +144,17 @@ class WalkCommand(_Vector):
     }
 
 
+def with_head_of(command: np.ndarray, ctype: type[_Vector], other: np.ndarray,
+                 other_type: type[_Vector]) -> np.ndarray:
+    """A copy of ``command`` (..., C) of ``ctype`` whose head fields (those of _HEAD_RANGES)
+    are ``other``'s, a command of ``other_type``: where one policy's head command leaves off
+    when another takes over."""
+    out = np.array(command, dtype=float)
+    out[..., [ctype.names().index(n) for n in _HEAD_RANGES]] = \
+        np.asarray(other)[..., [other_type.names().index(n) for n in _HEAD_RANGES]]
+    return out
+
+
 @dataclass(frozen=True)
 class ShowCommand(_Vector):
     """nu: antenna angles (rad), eye RGB (0..1), eye radii and lamp brightness (0..1 = 0..100 %)."""

@@ -47,7 +47,7 @@ import logging
 import numpy as np
 
 from puppet.control import path_frame as pf
-from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
+from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step, with_head_of
 from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import target_to_action
 from puppet.control.observation import build_observation
@@ -63,11 +63,8 @@ log = logging.getLogger(__name__)
 
 DT = POLICY_DT
 _WALK = WalkCommand.names()
-_STAND = StandCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
-# The head fields both commands carry, at their positions in each.
-_HEAD_NAMES = [n for n in _STAND if n in _WALK]
-_HEAD = {"stand": [_STAND.index(n) for n in _HEAD_NAMES], "walk": [_WALK.index(n) for n in _HEAD_NAMES]}
+_COMMAND_TYPES = {"stand": StandCommand, "walk": WalkCommand}
 SETTLED_FEET_OFFSET = 0.04  # m, the feet's fore-and-aft distance that counts as side by side
 SETTLED_SPEED = 0.2  # m/s, the torso's horizontal speed that counts as stopped
 SETTLE_TIMEOUT = 2.0  # s from the request: enough to stop from full speed and close a stride
@@ -241,8 +238,7 @@ class Switcher:
         policy, previous = self.library.get(mode), self._command
         if previous is None or policy is None or {self.mode, mode} != {"stand", "walk"}:
             return None
-        first = self._clamped(policy).copy()
-        first[_HEAD[mode]] = previous[_HEAD[self.mode]]
+        first = with_head_of(self._clamped(policy), _COMMAND_TYPES[mode], previous, _COMMAND_TYPES[self.mode])
         return clamp_command(policy, first)
 
     def walk_start_phase(self) -> float:

@@ -145,14 +145,16 @@ class PuppetEnv:
         if ids.size == 0:
             return
         rng, task, n = self.rng, self.task, ids.size
-        self.command[ids] = self.command_target[ids] = self._sample_commands(n)
+        command = self._sample_commands(n)
+        self.command_target[ids] = command
         self.command_timer[ids] = task.sample_command_hold(rng, n)
         phase = task.initial_phase(rng, n)
         frame = np.zeros((n, 3))
         frame[:, 2] = rng.uniform(-np.pi, np.pi, n)
         self.path_frame[ids] = frame
-        ref, history = task.start_state(rng, frame, phase, self.command[ids])  # may move a phase
+        ref, history = task.start_state(rng, frame, phase, command)  # may move a phase and a command
         self.phase[ids] = phase
+        self.command[ids] = command
         q = np.clip(ref.q + rng.normal(0, self.cfg.init_joint_noise, ref.q.shape), ROBOT.lower, ROBOT.upper)
         qpos = ref.qpos(self.model.qpos0, self.index.qpos)
         qpos[:, self.index.qpos] = q

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.commands import StandCommand, WalkCommand, with_head_of
 from puppet.control.phase import walk_start_phase
 from puppet.robot import POLICY_DT
 from sim.envs.rewards import WeightBoost
@@ -45,12 +45,25 @@ def _other_starts(rng: np.random.Generator, n: int, p: float) -> np.ndarray | No
     return mask if mask.any() else None
 
 
+def _histories(n: int, mask: np.ndarray, other):
+    """A ControlHistory of ``n`` rows holding ``other``'s at ``mask`` (None without one)."""
+    if other is None:
+        return None
+    from sim.handover_bank import ControlHistory
+
+    history = ControlHistory.unset(n)
+    history.put(mask, other)
+    return history
+
+
 class Task:
     """What the three motion types share: an episode starts from the task's own reference."""
 
     def start_state(self, rng, frame, phase, command):
         """The state an episode starts from (reference state initialisation): a RefState and a
-        sim.handover_bank.ControlHistory, or None where the start pose counts as held."""
+        sim.handover_bank.ControlHistory, or None where the start pose counts as held. A start
+        from the other policy may move its rows of ``phase`` and of ``command`` (the command the
+        episode starts at; the rate limit sweeps it on to the drawn one) in place."""
         return self.reference(frame, phase, command)[0], None
 
 
@@ -61,7 +74,8 @@ class StandTask(Task):
     reference at the start of a double-support window, at a random walking command: the state
     the switcher hands standing over in when a walk ends (puppet.onboard.switcher). Standing
     that only ever starts at rest meets that momentum first in use. With a ``walk_bank``
-    (sim.handover_bank) those starts are states the walking policy itself reached there.
+    (sim.handover_bank) those starts are states the walking policy itself reached there. As
+    the switcher does, the standing command's head fields start at the walking command's.
     """
 
     kind = "perpetual"
@@ -85,20 +99,15 @@ class StandTask(Task):
         moving = _other_starts(rng, len(ref), self.walk_start_probability)
         if moving is None:
             return ref, None
-        walk, walk_history = self.walk_handover(rng, frame[moving])
-        history = None
-        if walk_history is not None:
-            from sim.handover_bank import ControlHistory
-
-            history = ControlHistory.unset(len(ref))
-            history.put(moving, walk_history)
-        return ref.where(moving, walk), history
+        walk, walk_command, walk_history = self.walk_handover(rng, frame[moving])
+        command[moving] = with_head_of(command[moving], StandCommand, walk_command, WalkCommand)
+        return ref.where(moving, walk), _histories(len(ref), moving, walk_history)
 
     def walk_handover(self, rng, frame):
-        """States in ``frame`` (N, 3) where the switcher leaves a walk, and the walking policy's
-        control history there: the bank's, or else the walking reference's within one policy
-        period of a double-support window's start at random walking commands, without a
-        history (None)."""
+        """States in ``frame`` (N, 3) where the switcher leaves a walk, the walking commands
+        there and the walking policy's control history: the bank's, or else the walking
+        reference's within one policy period of a double-support window's start at random
+        walking commands, without a history (None)."""
         if self.walk_bank is not None:
             return self.walk_bank.sample(rng, frame)
         if self._walking is None:
@@ -111,7 +120,7 @@ class StandTask(Task):
         # The switcher checks once per tick, so it switches within a tick's phase advance.
         into = rng.random(n) * np.minimum(walk.phase_rate(cmd) * POLICY_DT, end - start)
         phase = (start + into) % 1.0
-        return walk.evaluate(frame, phase, cmd)[0], None
+        return walk.evaluate(frame, phase, cmd)[0], cmd, None
 
     def sample_commands(self, rng, n):
         return _uniform_commands(StandCommand, rng, n, self.default_command_probability,
@@ -134,7 +143,10 @@ class WalkTask(Task):
     reference at a random standing command, at rest, with the phase where the switcher starts a
     walk (the step on the side of the turn): the state a walk begins from in use. Walking that
     only ever starts on its own reference, mid-stride and moving, meets a start from rest first
-    in use, and in the handover trials most of its falls came 1-2 s after one.
+    in use, and in the handover trials most of its falls came 1-2 s after one. With a
+    ``stand_bank`` (sim.handover_bank) those starts are states the standing policy itself
+    reached, with its action history. As the switcher does, the walking command's head fields
+    start at the standing command's.
     """
 
     kind = "periodic"
@@ -145,6 +157,7 @@ class WalkTask(Task):
     default_command_probability = 0.15
     edge_command_probability = 0.0
     stand_start_probability = 0.0  # per episode (training's --stand-start-probability)
+    stand_bank = None  # a HandoverBank from standing (training's --stand-start-bank)
 
     def __init__(self):
         from sim.export import walk_timing
@@ -157,21 +170,31 @@ class WalkTask(Task):
         self._standing = None  # the standing reference, built on the first stand start
 
     def start_state(self, rng, frame, phase, command):
-        """As Task's; a stand start also moves its entry of ``phase`` (in place) to the walk's
-        start phase for its command."""
+        """As Task's; a stand start also moves its entry of ``phase`` to the walk's start phase
+        for its command."""
         ref, _ = super().start_state(rng, frame, phase, command)
         still = _other_starts(rng, len(ref), self.stand_start_probability)
         if still is None:
             return ref, None
+        stand, stand_command, stand_history = self.stand_handover(rng, frame[still])
+        names = WalkCommand.names()
+        vy, yaw_rate = command[still, names.index("vy")], command[still, names.index("yaw_rate")]
+        phase[still] = walk_start_phase(vy, yaw_rate, self.timing.left_step_phase, self.timing.right_step_phase)
+        command[still] = with_head_of(command[still], WalkCommand, stand_command, StandCommand)
+        return ref.where(still, stand), _histories(len(ref), still, stand_history)
+
+    def stand_handover(self, rng, frame):
+        """States on standing path frames ``frame`` (N, 3) a walk starts from, the standing
+        commands there and the standing policy's control history: the bank's, or else the
+        standing reference's at random standing commands, without a history (None)."""
+        if self.stand_bank is not None:
+            return self.stand_bank.sample(rng, frame)
         if self._standing is None:
             from sim.reference.standing import StandingReference
 
             self._standing = StandingReference()
-        stand = _uniform_commands(StandCommand, rng, int(still.sum()), StandTask.default_command_probability)
-        names = WalkCommand.names()
-        vy, yaw_rate = command[still, names.index("vy")], command[still, names.index("yaw_rate")]
-        phase[still] = walk_start_phase(vy, yaw_rate, self.timing.left_step_phase, self.timing.right_step_phase)
-        return ref.where(still, self._standing.evaluate(frame[still], stand)), None
+        stand = _uniform_commands(StandCommand, rng, len(frame), StandTask.default_command_probability)
+        return self._standing.evaluate(frame, stand), stand, None
 
     def sample_commands(self, rng, n):
         cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability,
