@@ -40,15 +40,13 @@ from pathlib import Path
 
 import numpy as np
 
-from puppet.control.commands import StandCommand, WalkCommand
+from puppet.control.commands import MODE_COMMANDS
 from puppet.control.rotations import quat_from_yaw, quat_mul, rotate
 from puppet.robot import POLICY_DT, ROBOT
 from sim.reference.state import RefState
 
 log = logging.getLogger("sim.handover_bank")
 FORMAT_VERSION = 1
-# The command each handover's outgoing mode runs on, by ``from_mode``.
-COMMAND_TYPES = {"walk": WalkCommand, "stand": StandCommand}
 STAND_PICK_SECONDS = 2.0  # mean time between two recorded standing states of one robot
 
 
@@ -184,11 +182,11 @@ class HandoverBank:
             raise HandoverBankError(path, "meta.robot_hash", f"{meta.get('robot_hash')!r}, this robot is "
                                     f"{ROBOT.hash()!r} (record the bank again for this robot)")
         from_mode = meta.get("from_mode", "walk")
-        if from_mode not in COMMAND_TYPES:
-            raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(COMMAND_TYPES)}")
+        if from_mode not in MODE_COMMANDS:
+            raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(MODE_COMMANDS)}")
         J = ROBOT.num_joints
         widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "filter_z1": J, "filter_z2": J,
-                  "command": len(COMMAND_TYPES[from_mode].names())}
+                  "command": len(MODE_COMMANDS[from_mode].names())}
         n = None
         for name, width in widths.items():
             if name not in arrays:

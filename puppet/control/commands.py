@@ -144,6 +144,10 @@ class WalkCommand(_Vector):
     }
 
 
+# The command each policy mode between standing and walking runs on.
+MODE_COMMANDS: dict[str, type[_Vector]] = {"walk": WalkCommand, "stand": StandCommand}
+
+
 def with_head_of(command: np.ndarray, ctype: type[_Vector], other: np.ndarray,
                  other_type: type[_Vector]) -> np.ndarray:
     """A copy of ``command`` (..., C) of ``ctype`` whose head fields (those of _HEAD_RANGES)

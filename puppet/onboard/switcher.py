@@ -47,7 +47,7 @@ import logging
 import numpy as np
 
 from puppet.control import path_frame as pf
-from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step, with_head_of
+from puppet.control.commands import MODE_COMMANDS, StandCommand, WalkCommand, sweep, sweep_step, with_head_of
 from puppet.control.feet import FeetKinematics
 from puppet.control.lowlevel import target_to_action
 from puppet.control.observation import build_observation
@@ -64,7 +64,6 @@ log = logging.getLogger(__name__)
 DT = POLICY_DT
 _WALK = WalkCommand.names()
 _VEL = [_WALK.index("vx"), _WALK.index("vy"), _WALK.index("yaw_rate")]
-_COMMAND_TYPES = {"stand": StandCommand, "walk": WalkCommand}
 SETTLED_FEET_OFFSET = 0.04  # m, the feet's fore-and-aft distance that counts as side by side
 SETTLED_SPEED = 0.2  # m/s, the torso's horizontal speed that counts as stopped
 SETTLE_TIMEOUT = 2.0  # s from the request: enough to stop from full speed and close a stride
@@ -238,7 +237,7 @@ class Switcher:
         policy, previous = self.library.get(mode), self._command
         if previous is None or policy is None or {self.mode, mode} != {"stand", "walk"}:
             return None
-        first = with_head_of(self._clamped(policy), _COMMAND_TYPES[mode], previous, _COMMAND_TYPES[self.mode])
+        first = with_head_of(self._clamped(policy), MODE_COMMANDS[mode], previous, MODE_COMMANDS[self.mode])
         return clamp_command(policy, first)
 
     def walk_start_phase(self) -> float:
