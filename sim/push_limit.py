@@ -16,6 +16,7 @@ cores for standing) only shows together, each in a minute or two:
   (force times height plus torque, over the torso's height).
 
     python -m sim.push_limit policies/checkpoints/standing/checkpoint.pt
+    python -m sim.push_limit policies/checkpoints/standing/checkpoint.pt --command head_pitch=-0.6
 """
 
 from __future__ import annotations
@@ -51,9 +52,16 @@ class PushTable:
 
 
 def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, seconds: float = 8.0,
-                       onset: float = 1.0, threads: int = 1, seed: int = 3) -> PushTable:
-    """The share of robots still up ``seconds`` into a steady torso push, per direction and force."""
+                       onset: float = 1.0, threads: int = 1, seed: int = 3,
+                       command: dict[str, float] | None = None) -> PushTable:
+    """The share of robots still up ``seconds`` into a steady torso push, per direction and force.
+
+    ``command``: fields of the task's command to hold instead of their defaults (the others stay
+    at theirs); the robots sweep to it at the trained rate, and the push comes ``onset`` seconds
+    after the sweep's end."""
     import torch
+
+    from puppet.control.commands import COMMAND_SWEEP_SECONDS
 
     from sim.envs.env import EnvConfig, PuppetEnv
     from sim.envs.tasks import make_task
@@ -64,6 +72,8 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     if task not in TASKS:
         raise SystemExit(f"{checkpoint}: field 'config.task' is {task!r}; the probe holds zero commands, "
                          f"which only {' and '.join(TASKS)} have")
+    ctype = make_task(task).command_type
+    fields = _command_fields(ctype, command or {}, checkpoint)
     torch.set_num_threads(max(1, threads))
     actor = checkpoint_actor(state).as_onnx().eval()
     forces = tuple(float(f) for f in forces)
@@ -74,12 +84,18 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     env = PuppetEnv(make_task(task), EnvConfig(num_envs=n, seed=seed, num_threads=threads, disturbances=False))
     env.command_scale = 0.0  # every command at its default
     env.reset(np.arange(n))
+    if fields:
+        env.command_timer[:] = np.inf  # hold the posture: no new command is drawn
+        for i, value in fields.items():
+            env.command_target[:, i] = value
+        onset += COMMAND_SWEEP_SECONDS
     steps, onset_steps = int(round((onset + seconds) / POLICY_DT)), int(round(onset / POLICY_DT))
     env.max_episode_length = steps + 1  # no timeout inside the probe
     torso = env.model.body("torso").id
     up = np.ones(n, dtype=bool)
     obs, _ = env.observations()
-    log.info("%s, %s: %d robots, a steady torso push from %.1f s for %.1f s", checkpoint, task, n, onset, seconds)
+    log.info("%s, %s: %d robots, a steady torso push from %.1f s for %.1f s%s", checkpoint, task, n, onset, seconds,
+             "".join(f", {ctype.names()[i]} {v:g}" for i, v in fields.items()))
     com_ahead = None
     for k in range(steps):
         if k == onset_steps:
@@ -97,6 +113,30 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     share = {d: [float(up[(unit == u).all(1) & (magnitude == f)].mean()) for f in forces]
              for d, u in DIRECTIONS.items()}
     return PushTable(forces, share, 1000.0 * float(np.mean(com_ahead)))
+
+
+def _command_fields(ctype, command: dict[str, float], source) -> dict[int, float]:
+    """{field index: value} for ``command``; refuses an unknown field or a value outside its range."""
+    out = {}
+    for name, value in command.items():
+        if name not in ctype.RANGES:
+            raise SystemExit(f"{source}: no command field {name!r} in {ctype.__name__} "
+                             f"(fields: {', '.join(ctype.names())})")
+        r = ctype.RANGES[name]
+        if not r.lower <= value <= r.upper:
+            raise SystemExit(f"{source}: command {name}={value:g} is outside its range [{r.lower:g}, {r.upper:g}]")
+        out[ctype.names().index(name)] = float(value)
+    return out
+
+
+def _parse_command(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    try:
+        if not sep:
+            raise ValueError
+        return name.strip(), float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE (for example head_pitch=-0.6), got {text!r}") from None
 
 
 def _com_ahead_of_soles(env) -> np.ndarray:
@@ -158,12 +198,16 @@ def main(argv=None) -> None:
     p.add_argument("--repeats", type=int, default=8, help="robots per force and direction")
     p.add_argument("--seconds", type=float, default=8.0, help="how long each push is held")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--command", type=_parse_command, action="append", default=[], metavar="NAME=VALUE",
+                   help="hold this command field instead of its default (repeatable), e.g. head_pitch=-0.6")
     a = p.parse_args(argv)
     if a.repeats < 1 or a.seconds <= 0 or min(a.forces) < 0:
         p.error("--repeats must be at least 1, --seconds positive and every force at least 0")
-    held = held_push_survival(a.checkpoint, a.forces, a.repeats, a.seconds, threads=a.threads)
+    command = dict(a.command)
+    held = held_push_survival(a.checkpoint, a.forces, a.repeats, a.seconds, threads=a.threads, command=command)
     share = criterion_push_share(a.forces)
-    print(f"Still up after a steady torso push of {a.seconds:g} s ({a.repeats} robots each, zero commands):")
+    posture = ", ".join(f"{k} {v:g}" for k, v in command.items()) or "zero commands"
+    print(f"Still up after a steady torso push of {a.seconds:g} s ({a.repeats} robots each, {posture}):")
     print("\n".join(held.lines("force [N]")))
     where = "ahead of" if held.com_ahead_mm >= 0 else "behind"
     print(f"Before the push their centre of mass stood {abs(held.com_ahead_mm):.1f} mm {where} the middle of the "

@@ -47,3 +47,21 @@ def test_a_missing_or_episodic_checkpoint_is_refused(tmp_path):
         held_push_survival(tmp_path / "jump.pt")
     with pytest.raises(SystemExit):
         main([str(tmp_path / "jump.pt"), "--repeats", "0"])
+
+
+def test_a_posture_is_held_through_the_probe():
+    # Torso pitched back to its range's end puts the centre of mass well behind where it stands
+    # at the default command.
+    upright = held_push_survival(STANDING, forces=(0.0,), repeats=1, seconds=0.2, onset=0.3)
+    leaning = held_push_survival(STANDING, forces=(0.0,), repeats=1, seconds=0.2, onset=0.3,
+                                 command={"torso_pitch": -0.25})
+    assert leaning.com_ahead_mm < upright.com_ahead_mm - 8.0, (leaning.com_ahead_mm, upright.com_ahead_mm)
+
+
+def test_a_bad_posture_is_refused_with_the_field_and_the_reason():
+    with pytest.raises(SystemExit, match="no command field 'vx' in StandCommand"):
+        held_push_survival(STANDING, command={"vx": 0.3})
+    with pytest.raises(SystemExit, match=r"head_pitch=0.9 is outside its range \[-0.7, 0.7\]"):
+        held_push_survival(STANDING, command={"head_pitch": 0.9})
+    with pytest.raises(SystemExit):
+        main([str(STANDING), "--command", "head_pitch"])  # no value: argparse's usage error
