@@ -14,19 +14,23 @@ state the outgoing *policy* has reached, not from its reference:
   ticks (on average one per STAND_PICK_SECONDS per robot) after ``min_seconds`` of standing,
   in the coordinates of the standing path frame.
 
-Both run in the training environment of the recorded policy (its randomisation, no random
-pushes, commands over their full ranges); an episode of the other task then starts from one of
-the states, placed on its own path frame.
+Both run in the training environment of the recorded policy (its randomisation, commands over
+their full ranges), without random pushes or, with ``--small-pushes``, under the criterion's
+small ones (the paper's table at scale 1, no large push): the states the runtime hands over
+in while the small pushes act. An episode of the other task then starts from one of the
+states, placed on its own path frame.
 
     python -m sim.handover_bank policies/preliminary/walking.onnx --out policies/checkpoints/standing/handover_bank.npz
     python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
+    python -m sim.handover_bank policies/preliminary/standing.onnx --small-pushes --out standing_pushed_bank.npz
 
 The file (numpy .npz) holds the RefState fields, the outgoing policy's two last actions (the
 incoming policy's first observation holds them) and the low-level filter's state (the
 runtime's control runs on through a switch, so the setpoints go on from the outgoing
 policy's), the outgoing policy's command at each handover, and a JSON ``meta`` entry: format,
 robot hash, the mode handed over from (``from_mode``: walk or stand; walk where absent, as in
-the first banks), the policy file and its provenance, seed, time before a handover.
+the first banks), the policy file and its provenance, seed, time before a handover and
+whether the small pushes were on (``small_pushes``; false where absent).
 """
 
 from __future__ import annotations
@@ -213,21 +217,35 @@ class HandoverBank:
         return cls(states, history, arrays["command"].astype(float), meta)
 
 
+def recording_env(from_mode: str, *, seed: int = 0, num_envs: int = 128, num_threads: int = 2,
+                  small_pushes: bool = False):
+    """The training environment the ``from_mode`` policy is recorded in: no random pushes, or
+    the small categories at full scale and the large push off."""
+    from puppet.control.disturbance import SHORT_LARGE
+    from sim.envs.env import EnvConfig, PuppetEnv
+    from sim.envs.tasks import StandTask, WalkTask
+
+    env = PuppetEnv(WalkTask() if from_mode == "walk" else StandTask(),
+                    EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads, disturbances=small_pushes))
+    if small_pushes:
+        env.disturbances.scale = 1.0
+        env.disturbances.set_category_scale(SHORT_LARGE.name, 0.0)
+    return env
+
+
 def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_envs: int = 128,
-           min_seconds: float = 2.0, num_threads: int = 2) -> HandoverBank:
+           min_seconds: float = 2.0, num_threads: int = 2, small_pushes: bool = False) -> HandoverBank:
     """Run the walking or standing policy at ``policy_path`` in its training environment and
     record ``states`` handover states to the other (see the module docstring)."""
     from puppet.policy.policy import Policy
-    from sim.envs.env import EnvConfig, PuppetEnv
-    from sim.envs.tasks import StandTask, WalkTask
 
     policy = Policy(policy_path)  # checks the file and its robot
     from_mode = {"periodic": "walk", "perpetual": "stand"}.get(policy.kind)
     if from_mode is None:
         raise ValueError(f"{policy_path}: a {policy.kind} policy; the bank needs the walking or the standing policy")
     walking = from_mode == "walk"
-    env = PuppetEnv(WalkTask() if walking else StandTask(),
-                    EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads, disturbances=False))
+    env = recording_env(from_mode, seed=seed, num_envs=num_envs, num_threads=num_threads,
+                        small_pushes=small_pushes)
     session, name = policy.session, policy.session.get_inputs()[0].name
     pick_rng = np.random.default_rng([seed, 1])  # standing's random ticks, apart from the env's draws
     # At least one tick: a robot reset in this tick starts at the reference, not the policy's.
@@ -265,7 +283,7 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
     env.close()
     meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "from_mode": from_mode,
             "policy": str(policy_path), "provenance": policy.metadata.provenance, "seed": seed,
-            "num_envs": num_envs, "min_seconds": min_seconds}
+            "num_envs": num_envs, "min_seconds": min_seconds, "small_pushes": small_pushes}
     return HandoverBank(RefState.concatenate(local).take(slice(0, states)),
                         ControlHistory(*(np.concatenate([getattr(h, k) for h in history])[:states]
                                          for k in ("actions", "filter_state"))),
@@ -283,11 +301,13 @@ def main(argv=None) -> None:
     p.add_argument("--min-seconds", type=float, default=2.0,
                    help="time walked or stood before a state counts as a handover (default 2)")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--small-pushes", action="store_true",
+                   help="record under the criterion's small pushes (default: no random pushes)")
     a = p.parse_args(argv)
     if a.states < 1 or a.num_envs < 1 or a.min_seconds < 0:
         p.error("--states and --num-envs must be at least 1, --min-seconds at least 0")
     bank = record(a.policy, a.states, seed=a.seed, num_envs=a.num_envs, min_seconds=a.min_seconds,
-                  num_threads=a.threads)
+                  num_threads=a.threads, small_pushes=a.small_pushes)
     bank.save(a.out)
     speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)
     log.info("wrote %s: %d states, torso speed median %.2f m/s (90th percentile %.2f)", a.out, len(bank),

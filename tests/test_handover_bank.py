@@ -17,7 +17,7 @@ from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import StandTask, WalkTask
-from sim.handover_bank import HandoverBank, HandoverBankError, from_frame, record, to_frame
+from sim.handover_bank import HandoverBank, HandoverBankError, from_frame, record, recording_env, to_frame
 from sim.reference.state import RefState
 from tests.test_env import train_then_resume
 
@@ -132,6 +132,23 @@ def test_recorded_standing_states_are_the_standing_policys_on_its_path_frame(sta
     assert pitch.min() < -0.2 and pitch.max() > 0.2
     # The history is the policy's own control, not a held pose.
     assert np.abs(bank.history.actions[:, 0] - target_to_action(bank.states.q)).max() > 0.02
+
+
+def test_the_small_pushes_record_under_the_criterions_table_without_the_large_push(standing_bank_file):
+    from puppet.control.disturbance import ALL
+
+    quiet = recording_env("walk", num_envs=4)
+    assert quiet.disturbances is None
+    env = recording_env("stand", num_envs=16, small_pushes=True)
+    scales = {c.name: env.disturbances.category_scale(c.name) for c in ALL}
+    assert scales == {"short_small": 1.0, "long_small": 1.0, "short_large": 0.0}
+    for _ in range(100):  # 2 s: the small pushes come within it on most robots, the large never
+        env.step(np.zeros((16, ROBOT.num_joints)))
+        assert np.abs(env.disturbances.wrenches()).max() <= 5.0 + 1e-9  # the small table: 5 N a component
+    assert env.disturbances.wrench.any()
+    assert HandoverBank.load(standing_bank_file).meta["small_pushes"] is False
+    pushed = record(STANDING, 8, seed=2, num_envs=8, min_seconds=0.5, small_pushes=True)
+    assert len(pushed) == 8 and pushed.meta["small_pushes"] is True
 
 
 def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_and_head(standing_bank_file):
