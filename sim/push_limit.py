@@ -62,7 +62,6 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     import torch
 
     from puppet.control.commands import COMMAND_SWEEP_SECONDS
-
     from sim.envs.env import EnvConfig, PuppetEnv
     from sim.envs.tasks import make_task
     from sim.export import checkpoint_actor, load_checkpoint
