@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 100.0
+budget_minutes: 88.0
 save_every: 10
 curriculum_iterations: 1000
 command_scale_start: 0.1
@@ -28,3 +28,4 @@ edge_command_probability: 0.3
 walk_start_probability: 0.3
 walk_start_bank: policies/checkpoints/standing/handover_bank.npz
 stand_start_probability: 0.0
+stand_start_bank: ''
