@@ -71,7 +71,8 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     if task not in TASKS:
         raise SystemExit(f"{checkpoint}: field 'config.task' is {task!r}; the probe holds zero commands, "
                          f"which only {' and '.join(TASKS)} have")
-    ctype = make_task(task).command_type
+    probe_task = make_task(task)
+    ctype = probe_task.command_type
     fields = _command_fields(ctype, command or {}, checkpoint)
     torch.set_num_threads(max(1, threads))
     actor = checkpoint_actor(state).as_onnx().eval()
@@ -80,7 +81,7 @@ def held_push_survival(checkpoint: Path | str, forces=FORCES, repeats: int = 8, 
     unit = np.repeat(np.array(list(DIRECTIONS.values())), len(forces) * repeats, axis=0)
     magnitude = np.tile(np.repeat(forces, repeats), len(DIRECTIONS))
     n = magnitude.size
-    env = PuppetEnv(make_task(task), EnvConfig(num_envs=n, seed=seed, num_threads=threads, disturbances=False))
+    env = PuppetEnv(probe_task, EnvConfig(num_envs=n, seed=seed, num_threads=threads, disturbances=False))
     env.command_scale = 0.0  # every command at its default
     env.reset(np.arange(n))
     if fields:
