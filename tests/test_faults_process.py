@@ -215,7 +215,7 @@ def test_onboard_restarted_while_the_operator_runs(policies):
 
 def test_lossy_link_both_ways_and_an_outage(policies, monkeypatch):
     robot, port = "fault-c", 17813
-    onboard = Onboard(robot, port, policies, **{FAULTS_ENV: "drop=0.3,dup=0.05,types=state,seed=4"})
+    onboard = Onboard(robot, port, policies, **{FAULTS_ENV: "drop=0.5,dup=0.05,types=state,seed=4"})
     monkeypatch.setenv(FAULTS_ENV, "drop=0.2,delay=0.02,jitter=0.02,dup=0.05,reorder=0.05,seed=5")
     app = make_app(robot, port)
     try:
@@ -233,10 +233,11 @@ def test_lossy_link_both_ways_and_an_outage(policies, monkeypatch):
         run_app(app, 3.0)
         s = app.status
         # Working, through the losses: standing, no link loss; the screen says "poor" (about
-        # 70 % of the telemetry arrives) and shows what the onboard side dropped (copies and
-        # overtaken messages, as stale).
+        # half the telemetry arrives, far below the 80 % "good" line whatever one-second window
+        # is counted) and shows what the onboard side dropped (copies and overtaken messages,
+        # as stale).
         assert s.policy == "stand" and "link_loss" not in s.faults
-        assert s.link.state == "poor" and 0.5 < s.link.stability < 0.9
+        assert s.link.state == "poor" and 0.25 < s.link.stability < 0.75, s.link
         assert s.link.onboard_dropped > 0
         # An outage of everything the operator sends: a link loss, on the screen as well.
         app.link.session.model = FaultModel(FaultSpec(drop=1.0))
