@@ -20,9 +20,8 @@ small ones (the paper's table at scale 1, no large push): the states the runtime
 in while the small pushes act. An episode of the other task then starts from one of the
 states, placed on its own path frame.
 
-    python -m sim.handover_bank policies/preliminary/walking.onnx --out policies/checkpoints/standing/handover_bank.npz
+    python -m sim.handover_bank policies/preliminary/walking.onnx --small-pushes --out policies/checkpoints/standing/handover_bank.npz
     python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
-    python -m sim.handover_bank policies/preliminary/standing.onnx --small-pushes --out standing_pushed_bank.npz
 
 The file (numpy .npz) holds the RefState fields, the outgoing policy's two last actions (the
 incoming policy's first observation holds them) and the low-level filter's state (the
