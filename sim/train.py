@@ -277,6 +277,8 @@ class Trainer:
                                  f"{getattr(self.cfg, key)!r}; use --fresh or another --checkpoint-dir")
         for key in inherit:
             value = saved.get(key, INHERITED[key])
+            if key.endswith("_bank"):
+                value = self._moved_bank(value)
             if value is not None:
                 setattr(self.cfg, key, value)
         for key in STARTED_WITH:
@@ -297,6 +299,18 @@ class Trainer:
         saved_starts = state.get("disturbance_starts", LEGACY_DISTURBANCE_STARTS)
         self.disturbance_starts = {c.name: saved_starts.get(c.name, self.iteration) for c in ALL}
         return True
+
+    def _moved_bank(self, path: str) -> str:
+        """A resumed run's own handover bank: where it was recorded, or else the file of that
+        name in this run's directory (a run directory copied or cloned carries its bank along
+        with the checkpoint, while the path saved in it names where the run was trained)."""
+        if not path or Path(path).is_file():
+            return path
+        here = self.dir / Path(path).name
+        if here.is_file():
+            log.info("the run's bank %s is not there; using %s from the run's directory", path, here)
+            return str(here)
+        return path  # refused with the file and the reason when the bank is loaded
 
     def set_action_std(self, std: float) -> None:
         """Set the actor's action noise (every joint) to ``std``. With the paper's entropy

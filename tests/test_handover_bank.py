@@ -251,3 +251,30 @@ def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(ta
         trainer("wrong", *probability, bank, str(wrong))
     with pytest.raises(SystemExit, match="absent.npz: file: not found"):
         trainer("absent", *probability, bank, str(tmp_path / "absent.npz"))
+
+
+def test_a_moved_run_resumes_with_the_bank_in_its_own_directory(bank_file, tmp_path):
+    import shutil
+
+    from sim.train import Trainer, parse_args
+
+    def run(directory: Path, *flags: str) -> Trainer:
+        cfg, parsed = parse_args(["standing", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16",
+                                  "--checkpoint-dir", str(directory), *flags])
+        trainer = Trainer(cfg)
+        trainer.load(inherit=parsed["inherit"])
+        return trainer
+
+    trained = tmp_path / "trained"
+    trained.mkdir()
+    shutil.copy(bank_file, trained / "bank.npz")
+    run(trained, "--iterations", "1", "--walk-start-probability", "0.5",
+        "--walk-start-bank", str(trained / "bank.npz")).train()
+    moved = tmp_path / "moved"
+    trained.rename(moved)
+    resumed = run(moved, "--iterations", "2")
+    assert resumed.cfg.walk_start_bank == str(moved / "bank.npz")
+    assert len(resumed.env.task.walk_bank) == 48
+    (moved / "bank.npz").unlink()
+    with pytest.raises(SystemExit, match=r"trained/bank.npz: file: not found"):
+        run(moved, "--iterations", "2")
