@@ -301,9 +301,9 @@ class Trainer:
         return True
 
     def _moved_bank(self, path: str) -> str:
-        """A resumed run's own handover bank: where it was recorded, or else the file of that
-        name in this run's directory (a run directory copied or cloned carries its bank along
-        with the checkpoint, while the path saved in it names where the run was trained)."""
+        """A resumed run's own handover bank: at the path the run was given, or else the file
+        of that name in this run's directory (a run directory copied or cloned carries its
+        bank along with the checkpoint, while the saved path names where the run trained)."""
         if not path or Path(path).is_file():
             return path
         here = self.dir / Path(path).name
