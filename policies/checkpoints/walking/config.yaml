@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 85.0
+budget_minutes: 72.0
 save_every: 10
 curriculum_iterations: 1500
 command_scale_start: 0.1
@@ -27,5 +27,5 @@ default_command_probability: null
 edge_command_probability: 0.0
 walk_start_probability: 0.0
 walk_start_bank: ''
-stand_start_probability: 0.3
+stand_start_probability: 0.5
 stand_start_bank: policies/checkpoints/walking/standing_bank.npz
