@@ -40,6 +40,7 @@ import logging
 import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -47,6 +48,9 @@ from puppet.control.commands import MODE_COMMANDS
 from puppet.control.rotations import quat_from_yaw, quat_mul, rotate
 from puppet.robot import POLICY_DT, ROBOT
 from sim.reference.state import RefState
+
+if TYPE_CHECKING:
+    from sim.envs.env import PuppetEnv
 
 log = logging.getLogger("sim.handover_bank")
 FORMAT_VERSION = 1
@@ -64,6 +68,19 @@ def _field_widths() -> dict[str, int]:
     J = ROBOT.num_joints
     return {"torso_pos": 3, "torso_quat": 4, "torso_linvel": 3, "torso_angvel": 3, "q": J, "qdot": J,
             "contact": 2}
+
+
+def _feet_frame(env: PuppetEnv, ids: np.ndarray) -> np.ndarray:
+    """The feet frame of the state ``env`` holds now, for robots ``ids``. A step's sensors are
+    those of the state before its last physics step, so a foot still turning at a window's
+    start would put the bank's frame a few mrad off the feet of the state it stores; the
+    sensors are recomputed for the stored state and put back, so the recording runs on as
+    it would."""
+    stepped = env.physics.sensordata[ids].copy()
+    env.physics.forward_sensors(ids)
+    frame = env.feet_frame()[ids]
+    env.physics.sensordata[ids] = stepped
+    return frame
 
 
 def to_frame(state: RefState, frame: np.ndarray) -> RefState:
@@ -271,7 +288,7 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
             pos, quat, linvel, angvel = (x[ids] for x in env.torso())
             world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
                              env.foot_contact()[ids])
-            local.append(to_frame(world, (env.feet_frame() if walking else env.path_frame)[ids]))
+            local.append(to_frame(world, _feet_frame(env, ids) if walking else env.path_frame[ids]))
             f = env.lowlevel.filter
             history.append(ControlHistory(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1),
                                           np.stack([f.z1[ids], f.z2[ids]], axis=1)))

@@ -94,11 +94,17 @@ def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks
     task.walk_start_probability = 1.0
     bank = task.walk_bank = HandoverBank.load(bank_file)
     env, rows = _started_from(task, bank)
-    # Every start is a bank state placed so that its feet frame is the episode's path frame (to
-    # within a few mm and mrad: the reset clips the joints to their ranges, which moves a foot).
+    # Every start is a bank state placed so that its feet frame is the episode's path frame:
+    # exactly where the reset left the legs as recorded, within a few mm and mrad where it
+    # clipped a leg joint to its range, which moves a foot.
     feet = env.feet_frame()
-    np.testing.assert_allclose(feet[:, :2], env.path_frame[:, :2], atol=3e-3)
-    np.testing.assert_allclose(np.angle(np.exp(1j * (feet[:, 2] - env.path_frame[:, 2]))), 0.0, atol=3e-3)
+    off = np.column_stack([feet[:, :2] - env.path_frame[:, :2],
+                           np.angle(np.exp(1j * (feet[:, 2] - env.path_frame[:, 2])))])
+    legs = ROBOT.indices("leg")
+    as_recorded = np.all(bank.states.q[rows][:, legs] == env.q[:, legs], axis=1)
+    assert as_recorded.sum() >= 8
+    np.testing.assert_allclose(off[as_recorded], 0.0, atol=1e-6)
+    np.testing.assert_allclose(off, 0.0, atol=3e-3)
     # The walking policy's last actions are the history, and the low-level control goes on from
     # its last target with the filter where the walk left it.
     h = bank.history
