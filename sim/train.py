@@ -104,13 +104,15 @@ class TrainConfig:
     # Standing: a handover bank (sim.handover_bank) that those walk starts come from, states the
     # walking policy reached, instead of the walking reference's. Empty: the reference's.
     walk_start_bank: str = ""
-    # Walking: the probability that an episode starts from the standing reference at rest, at
-    # the walk's start phase (sim.envs.tasks.WalkTask), as every walk starts in use, instead of
-    # mid-stride on its own reference. A resumed run keeps its own unless the flag is given again.
+    # Walking and the episodic motions: the probability that an episode starts from the
+    # standing reference at rest, at the phase the motion starts at in use (the walk's start
+    # phase, sim.envs.tasks.WalkTask; an episodic motion's 0), as every walk and motion starts in
+    # use, instead of on its own reference along the way. A resumed run keeps its own unless
+    # the flag is given again.
     stand_start_probability: float = 0.0
-    # Walking: a handover bank from standing (sim.handover_bank) that those stand starts come
-    # from, states the standing policy reached with its action history, instead of the standing
-    # reference at rest. Empty: the reference's.
+    # Walking and the episodic motions: a handover bank from standing (sim.handover_bank) that
+    # those stand starts come from, states the standing policy reached with its action history,
+    # instead of the standing reference at rest. Empty: the reference's.
     stand_start_bank: str = ""
 
     def run_dir(self) -> Path:
@@ -352,7 +354,7 @@ class Trainer:
             for flag, given in (("--stand-start-probability", p_stand > 0.0),
                                 ("--stand-start-bank", bool(self.cfg.stand_start_bank))):
                 if given:
-                    raise SystemExit(f"{flag}: only walking starts from standing, not {self.cfg.task}")
+                    raise SystemExit(f"{flag}: standing does not start from standing")
         else:
             task.stand_start_probability = p_stand
             task.stand_bank = self._start_bank("stand", self.cfg.stand_start_bank)
@@ -627,11 +629,13 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         "reference's; '' for the reference's (fresh runs: the reference's; resumed runs: "
                         "the run's own)")
     p.add_argument("--stand-start-probability", type=float, default=None,
-                   help="walking: the probability that an episode starts from the standing reference at "
-                        "rest, at the phase a walk starts at in use, instead of mid-stride (fresh runs: "
+                   help="walking and the episodic motions: the probability that an episode starts from "
+                        "the standing reference at rest, at the phase the walk or motion starts at in use "
+                        "(a walk's start phase, a motion's 0), instead of along the way (fresh runs: "
                         f"{d.stand_start_probability}; resumed runs: the run's own)")
     p.add_argument("--stand-start-bank", default=None, metavar="FILE",
-                   help="walking: start those stand starts from this handover bank recorded with the "
+                   help="walking and the episodic motions: start those stand starts from this handover "
+                        "bank recorded with the "
                         "standing policy (python -m sim.handover_bank), states it reached with its action "
                         "history, instead of the standing reference at rest; '' for the reference's "
                         "(fresh runs: the reference's; resumed runs: the run's own)")

@@ -518,7 +518,8 @@ def test_stand_starts_begin_walking_at_rest_at_the_switchers_start_phase():
 
 @pytest.mark.parametrize("task, flag, field, other, refusal", [
     ("standing", "--walk-start-probability", "walk_start_probability", "walking", "only standing"),
-    ("walking", "--stand-start-probability", "stand_start_probability", "standing", "only walking"),
+    ("walking", "--stand-start-probability", "stand_start_probability", "standing", "does not start from standing"),
+    ("tantrum", "--stand-start-probability", "stand_start_probability", "standing", "does not start from standing"),
 ])
 def test_start_probabilities_are_kept_on_resume_and_refused_for_the_other_task(tmp_path, task, flag, field,
                                                                                  other, refusal):

@@ -16,7 +16,7 @@ from puppet.control.rotations import quat_from_yaw, quat_mul
 from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
-from sim.envs.tasks import StandTask, WalkTask
+from sim.envs.tasks import EpisodicTask, StandTask, WalkTask
 from sim.handover_bank import HandoverBank, HandoverBankError, from_frame, record, recording_env, to_frame
 from sim.reference.state import RefState
 from tests.test_env import train_then_resume
@@ -157,12 +157,9 @@ def test_the_small_pushes_record_under_the_criterions_table_without_the_large_pu
     assert len(pushed) == 8 and pushed.meta["small_pushes"] is True
 
 
-def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_and_head(standing_bank_file):
-    task = WalkTask()
-    task.stand_start_probability = 1.0
-    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
-    env, rows = _started_from(task, bank)
-    # Placed on the episode's path frame as the state stood on standing's.
+def _assert_stand_start(env: PuppetEnv, bank: HandoverBank, rows: list[int]) -> None:
+    """Each robot of ``env`` starts from its bank row, placed on the episode's path frame as
+    the state stood on standing's, and with the standing policy's control history."""
     local = to_frame(RefState(*env.torso(), env.q, env.qdot, env.foot_contact()), env.path_frame)
     np.testing.assert_allclose(local.torso_pos[:, :2], bank.states.torso_pos[rows, :2], atol=1e-6)
     # (to within a mm in height: the reset lifts the base until no sole penetrates the floor,
@@ -174,6 +171,14 @@ def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_
     np.testing.assert_allclose(env.action_prev1, h.actions[rows, 0])
     np.testing.assert_allclose(env.action_prev2, h.actions[rows, 1])
     np.testing.assert_allclose(env.lowlevel.filter.z1, h.filter_state[rows, 0])
+
+
+def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_and_head(standing_bank_file):
+    task = WalkTask()
+    task.stand_start_probability = 1.0
+    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
+    env, rows = _started_from(task, bank)
+    _assert_stand_start(env, bank, rows)
     # The walk's head command begins at the standing command's, the velocities as drawn.
     head = ["head_height", "head_roll", "head_pitch", "head_yaw"]
     walk_head = [WalkCommand.names().index(n) for n in head]
@@ -182,6 +187,23 @@ def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_
     vel = [WalkCommand.names().index(n) for n in ("vx", "vy", "yaw_rate")]
     np.testing.assert_array_equal(env.command[:, vel], env.command_target[:, vel])
     env.close()
+
+
+def test_stand_starts_from_a_bank_begin_an_episodic_motion_at_its_start_from_standings_state(standing_bank_file):
+    task = EpisodicTask("tantrum")
+    task.stand_start_probability = 1.0
+    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
+    env, rows = _started_from(task, bank)
+    _assert_stand_start(env, bank, rows)
+    np.testing.assert_array_equal(env.phase, 0.0)  # where the switcher starts every motion
+    env.close()
+    # Without the flag the motion starts along its reference (mostly not at phase 0), off the bank.
+    plain = PuppetEnv(EpisodicTask("tantrum"), EnvConfig(num_envs=16, seed=4, init_joint_noise=0.0,
+                                                         randomize=False, disturbances=False))
+    assert np.mean(plain.phase > 0.0) > 0.5
+    ref, _ = plain.task.reference(plain.path_frame, plain.phase, plain.command)
+    np.testing.assert_allclose(plain.q, np.clip(ref.q, ROBOT.lower, ROBOT.upper), atol=1e-9)
+    plain.close()
 
 
 def _broken(bank_file, tmp_path, **change):
@@ -230,8 +252,12 @@ def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_f
         HandoverBank.load(tmp_path / "absent.npz")
 
 
-@pytest.mark.parametrize("task, mode, other", [("standing", "walk", "walking"), ("walking", "stand", "standing")])
-def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(task, mode, other, bank_file,
+@pytest.mark.parametrize("task, mode, other, refusal", [
+    ("standing", "walk", "walking", "only standing"),
+    ("walking", "stand", "standing", "standing does not start from standing"),
+    ("tantrum", "stand", "standing", "standing does not start from standing"),
+])
+def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(task, mode, other, refusal, bank_file,
                                                                                standing_bank_file, tmp_path):
     from sim.train import Trainer, parse_args
 
@@ -251,7 +277,7 @@ def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(ta
     assert len(getattr(resumed.env.task, f"{mode}_bank")) == 48
     with pytest.raises(SystemExit, match=f"{mode}-start-probability above 0"):
         trainer("fresh", bank, str(right)).train()
-    with pytest.raises(SystemExit, match=f"only {task}"):
+    with pytest.raises(SystemExit, match=refusal):
         trainer("other", bank, str(right), task=other)
     with pytest.raises(SystemExit, match=f"meta.from_mode: '{wrong_mode}', this run starts from '{mode}'"):
         trainer("wrong", *probability, bank, str(wrong))

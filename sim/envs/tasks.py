@@ -67,6 +67,31 @@ class Task:
         return self.reference(frame, phase, command)[0], None
 
 
+class StartsFromStanding:
+    """Starts from standing: with probability ``stand_start_probability`` an episode starts from
+    a state standing hands over in (the switcher switches at once, on standing's path frame).
+    With a ``stand_bank`` (sim.handover_bank) those are states the standing policy itself
+    reached, with its sway under the pushes, action history and filter state; without one, the
+    standing reference at rest at a random standing command."""
+
+    stand_start_probability = 0.0  # per episode (training's --stand-start-probability)
+    stand_bank = None  # a HandoverBank from standing (training's --stand-start-bank)
+    _standing = None  # the standing reference, built on the first start without a bank
+
+    def stand_handover(self, rng, frame):
+        """States on standing path frames ``frame`` (N, 3) that standing hands over in, the
+        standing commands there and the standing policy's control history: the bank's, or else
+        the standing reference's at random standing commands, without a history (None)."""
+        if self.stand_bank is not None:
+            return self.stand_bank.sample(rng, frame)
+        if self._standing is None:
+            from sim.reference.standing import StandingReference
+
+            self._standing = StandingReference()
+        stand = _uniform_commands(StandCommand, rng, len(frame), StandTask.default_command_probability)
+        return self._standing.evaluate(frame, stand), stand, None
+
+
 class StandTask(Task):
     """Perpetual: standing under random head and torso commands.
 
@@ -136,7 +161,7 @@ class StandTask(Task):
         return self.generator.evaluate(frame, command), None
 
 
-class WalkTask(Task):
+class WalkTask(StartsFromStanding, Task):
     """Periodic: walking at random path velocities with head commands.
 
     With probability ``stand_start_probability`` an episode starts instead from the standing
@@ -156,8 +181,6 @@ class WalkTask(Task):
     boosts: tuple[WeightBoost, ...] = ()
     default_command_probability = 0.15
     edge_command_probability = 0.0
-    stand_start_probability = 0.0  # per episode (training's --stand-start-probability)
-    stand_bank = None  # a HandoverBank from standing (training's --stand-start-bank)
 
     def __init__(self):
         from sim.export import walk_timing
@@ -167,7 +190,6 @@ class WalkTask(Task):
         # The phase rate is the table the policy file carries, so the runtime drives the
         # phase exactly as training did.
         self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
-        self._standing = None  # the standing reference, built on the first stand start
 
     def start_state(self, rng, frame, phase, command):
         """As Task's; a stand start also moves its entry of ``phase`` to the walk's start phase
@@ -182,19 +204,6 @@ class WalkTask(Task):
         phase[still] = walk_start_phase(vy, yaw_rate, self.timing.left_step_phase, self.timing.right_step_phase)
         command[still] = with_head_of(command[still], WalkCommand, stand_command, StandCommand)
         return ref.where(still, stand), _histories(len(ref), still, stand_history)
-
-    def stand_handover(self, rng, frame):
-        """States on standing path frames ``frame`` (N, 3) a walk starts from, the standing
-        commands there and the standing policy's control history: the bank's, or else the
-        standing reference's at random standing commands, without a history (None)."""
-        if self.stand_bank is not None:
-            return self.stand_bank.sample(rng, frame)
-        if self._standing is None:
-            from sim.reference.standing import StandingReference
-
-            self._standing = StandingReference()
-        stand = _uniform_commands(StandCommand, rng, len(frame), StandTask.default_command_probability)
-        return self._standing.evaluate(frame, stand), stand, None
 
     def sample_commands(self, rng, n):
         cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability,
@@ -222,8 +231,15 @@ class WalkTask(Task):
         return self.generator.evaluate(frame, phase, command)
 
 
-class EpisodicTask(Task):
-    """Episodic: one authored motion from start to end; the path frame is the start frame."""
+class EpisodicTask(StartsFromStanding, Task):
+    """Episodic: one authored motion from start to end; the path frame is the start frame.
+
+    With probability ``stand_start_probability`` an episode starts instead at phase 0 from a
+    state standing hands over in, as every motion starts in use: the switcher starts it at
+    once on standing's path frame, from the standing policy's sway and control. A motion that
+    only ever starts on its own reference meets that first in use; the tantrum's and the happy
+    dance's trial completion moved by up to 2.5 points with each new standing policy alone.
+    """
 
     kind = "episodic"
     command_type = None
@@ -239,6 +255,16 @@ class EpisodicTask(Task):
         # are the reward table's (sim/envs/rewards.py WEIGHTS), checked here.
         self.boosts = tuple(WeightBoost(term, w.phi_start, w.phi_end, w.extra_weight)
                             for w in self.motion.boosts for term in w.terms)
+
+    def start_state(self, rng, frame, phase, command):
+        """As Task's; a stand start also moves its entry of ``phase`` to 0."""
+        ref, _ = super().start_state(rng, frame, phase, command)
+        still = _other_starts(rng, len(ref), self.stand_start_probability)
+        if still is None:
+            return ref, None
+        stand, _, stand_history = self.stand_handover(rng, frame[still])
+        phase[still] = 0.0
+        return ref.where(still, stand), _histories(len(ref), still, stand_history)
 
     def sample_commands(self, rng, n):
         return np.zeros((n, 0))
