@@ -13,6 +13,12 @@ state the outgoing *policy* has reached, not from its reference:
   has none of them. The recorder stands the standing policy file and keeps states at random
   ticks (on average one per STAND_PICK_SECONDS per robot) after ``min_seconds`` of standing,
   in the coordinates of the standing path frame.
+- episodic -> stand: when a motion reaches its end (phase 1), with the episodic policy's
+  end pose, momentum and control, on the motion's path frame (its start frame, which
+  standing carries on from). The recorder runs each episodic policy file from standing
+  starts (a standing bank given with ``--stand-start-bank``, or else the standing reference
+  at rest) and keeps the state at the first tick at phase 1 of every motion that got there,
+  in the coordinates of the motion's frame; the bank holds equal shares of the motions.
 
 Both run in the training environment of the recorded policy (its randomisation, commands over
 their full ranges), without random pushes or, with ``--small-pushes``, under the criterion's
@@ -22,13 +28,16 @@ states, placed on its own path frame.
 
     python -m sim.handover_bank policies/preliminary/walking.onnx --small-pushes --out policies/checkpoints/standing/handover_bank.npz
     python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
+    python -m sim.handover_bank policies/preliminary/{excited,happy_dance,jump,tantrum}.onnx --small-pushes \
+        --stand-start-bank policies/checkpoints/walking/standing_bank.npz --out policies/checkpoints/standing/motion_end_bank.npz
 
 The file (numpy .npz) holds the RefState fields, the outgoing policy's two last actions (the
 incoming policy's first observation holds them) and the low-level filter's state (the
 runtime's control runs on through a switch, so the setpoints go on from the outgoing
 policy's), the outgoing policy's command at each handover, and a JSON ``meta`` entry: format,
-robot hash, the mode handed over from (``from_mode``: walk or stand; walk where absent, as in
-the first banks), the policy file and its provenance, seed, time before a handover and
+robot hash, the mode handed over from (``from_mode``: walk, stand or episodic; walk where
+absent, as in the first banks), the policy file and its provenance (episodic: the files and
+``motions``, their ids), seed, time before a handover and
 whether the small pushes were on (``small_pushes``; false where absent).
 """
 
@@ -62,6 +71,15 @@ class HandoverBankError(ValueError):
 
     def __init__(self, path, field_name: str, reason: str):
         super().__init__(f"{path}: {field_name}: {reason}")
+
+
+# The modes a bank hands over from: the outgoing policy of every switch to another.
+FROM_MODES = (*MODE_COMMANDS, "episodic")
+
+
+def _command_width(from_mode: str) -> int:
+    """Entries of the outgoing policy's command (an episodic motion has none)."""
+    return len(MODE_COMMANDS[from_mode].names()) if from_mode in MODE_COMMANDS else 0
 
 
 def _field_widths() -> dict[str, int]:
@@ -131,7 +149,8 @@ class ControlHistory:
 @dataclass
 class HandoverBank:
     """N handover states in the coordinates of the frame the incoming policy takes over on
-    (walk -> stand: the feet frame at the handover; stand -> walk: standing's path frame)."""
+    (walk -> stand: the feet frame at the handover; stand -> walk: standing's path frame;
+    episodic -> stand: the motion's path frame)."""
 
     states: RefState
     history: ControlHistory  # the outgoing policy's last actions and the low-level filter's state
@@ -148,7 +167,7 @@ class HandoverBank:
 
     @property
     def from_mode(self) -> str:
-        """The mode handed over from: walk or stand."""
+        """The mode handed over from: walk, stand or episodic."""
         return self.meta.get("from_mode", "walk")
 
     def sample(self, rng: np.random.Generator, frame: np.ndarray) -> tuple[RefState, np.ndarray, ControlHistory]:
@@ -202,11 +221,11 @@ class HandoverBank:
             raise HandoverBankError(path, "meta.robot_hash", f"{meta.get('robot_hash')!r}, this robot is "
                                     f"{ROBOT.hash()!r} (record the bank again for this robot)")
         from_mode = meta.get("from_mode", "walk")
-        if from_mode not in MODE_COMMANDS:
-            raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(MODE_COMMANDS)}")
+        if from_mode not in FROM_MODES:
+            raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(FROM_MODES)}")
         J = ROBOT.num_joints
         widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "filter_z1": J, "filter_z2": J,
-                  "command": len(MODE_COMMANDS[from_mode].names())}
+                  "command": _command_width(from_mode)}
         n = None
         for name, width in widths.items():
             if name not in arrays:
@@ -234,19 +253,63 @@ class HandoverBank:
 
 
 def recording_env(from_mode: str, *, seed: int = 0, num_envs: int = 128, num_threads: int = 2,
-                  small_pushes: bool = False):
+                  small_pushes: bool = False, motion: str | None = None, stand_bank: "HandoverBank | None" = None):
     """The training environment the ``from_mode`` policy is recorded in: no random pushes, or
-    the small categories at full scale and the large push off."""
+    the small categories at full scale and the large push off. For an episodic ``motion``
+    every episode starts from standing: ``stand_bank``'s states, or else standing's reference."""
     from puppet.control.disturbance import SHORT_LARGE
     from sim.envs.env import EnvConfig, PuppetEnv
-    from sim.envs.tasks import StandTask, WalkTask
+    from sim.envs.tasks import EpisodicTask, StandTask, WalkTask
 
-    env = PuppetEnv(WalkTask() if from_mode == "walk" else StandTask(),
-                    EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads, disturbances=small_pushes))
+    if from_mode == "episodic":
+        task = EpisodicTask(motion)
+        task.stand_start_probability, task.stand_bank = 1.0, stand_bank
+    else:
+        task = WalkTask() if from_mode == "walk" else StandTask()
+    env = PuppetEnv(task, EnvConfig(num_envs=num_envs, seed=seed, num_threads=num_threads,
+                                    disturbances=small_pushes))
     if small_pushes:
         env.disturbances.scale = 1.0
         env.disturbances.set_category_scale(SHORT_LARGE.name, 0.0)
     return env
+
+
+@dataclass
+class _Recording:
+    """Handover states as a recorder collects them, in the incoming policy's frame."""
+
+    local: list
+    history: list
+    commands: list
+    got: int = 0
+
+    def add(self, env: PuppetEnv, ids: np.ndarray, frame: np.ndarray) -> None:
+        """The state ``env`` holds now for robots ``ids``, in ``frame`` (len(ids), 3)."""
+        pos, quat, linvel, angvel = (x[ids] for x in env.torso())
+        world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
+                         env.foot_contact()[ids])
+        self.local.append(to_frame(world, frame))
+        f = env.lowlevel.filter
+        self.history.append(ControlHistory(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1),
+                                           np.stack([f.z1[ids], f.z2[ids]], axis=1)))
+        self.commands.append(env.command[ids].copy())
+        self.got += ids.size
+
+    def bank(self, states: int, meta: dict) -> HandoverBank:
+        return HandoverBank(RefState.concatenate(self.local).take(slice(0, states)),
+                            ControlHistory(*(np.concatenate([getattr(h, k) for h in self.history])[:states]
+                                             for k in ("actions", "filter_state"))),
+                            np.concatenate(self.commands)[:states], meta)
+
+
+def _rollout(policy, env: PuppetEnv):
+    """Step ``env`` under ``policy`` (a puppet Policy) for ever; yields after each step."""
+    session, name = policy.session, policy.session.get_inputs()[0].name
+    obs = env.observations()[0]
+    while True:
+        a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
+        (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
+        yield
 
 
 def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_envs: int = 128,
@@ -258,25 +321,23 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
     policy = Policy(policy_path)  # checks the file and its robot
     from_mode = {"periodic": "walk", "perpetual": "stand"}.get(policy.kind)
     if from_mode is None:
-        raise ValueError(f"{policy_path}: a {policy.kind} policy; the bank needs the walking or the standing policy")
+        raise ValueError(f"{policy_path}: a {policy.kind} policy; record episodic policies with record_motion_ends")
     walking = from_mode == "walk"
     env = recording_env(from_mode, seed=seed, num_envs=num_envs, num_threads=num_threads,
                         small_pushes=small_pushes)
-    session, name = policy.session, policy.session.get_inputs()[0].name
     pick_rng = np.random.default_rng([seed, 1])  # standing's random ticks, apart from the env's draws
     # At least one tick: a robot reset in this tick starts at the reference, not the policy's.
     min_steps = max(1, int(round(min_seconds / POLICY_DT)))
     max_ticks = min_steps + int(round(600.0 / POLICY_DT))
     timing = policy.metadata.walk
     was_in = timing.in_double_support(env.phase) if walking else None
-    obs = env.observations()[0]
-    local, history, commands, got, ticks = [], [], [], 0, 0
-    while got < states:
+    recording, ticks = _Recording([], [], []), 0
+    for _ in _rollout(policy, env):
+        if recording.got >= states:
+            break
         if ticks >= max_ticks:
-            raise RuntimeError(f"{policy_path}: {got} of {states} handover states after "
+            raise RuntimeError(f"{policy_path}: {recording.got} of {states} handover states after "
                                f"{ticks * POLICY_DT:.0f} s; does the policy {from_mode} {min_seconds} s?")
-        a = session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
-        (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
         ticks += 1
         if walking:  # the first tick of a double-support window
             now_in = timing.in_double_support(env.phase)
@@ -285,50 +346,114 @@ def record(policy_path: Path | str, states: int = 4096, *, seed: int = 0, num_en
             picked = pick_rng.random(num_envs) < POLICY_DT / STAND_PICK_SECONDS
         ids = np.nonzero(picked & (env.episode_length >= min_steps))[0]
         if ids.size:
-            pos, quat, linvel, angvel = (x[ids] for x in env.torso())
-            world = RefState(pos, quat, linvel, angvel, env.q[ids].copy(), env.qdot[ids].copy(),
-                             env.foot_contact()[ids])
-            local.append(to_frame(world, _feet_frame(env, ids) if walking else env.path_frame[ids]))
-            f = env.lowlevel.filter
-            history.append(ControlHistory(np.stack([env.action_prev1[ids], env.action_prev2[ids]], axis=1),
-                                          np.stack([f.z1[ids], f.z2[ids]], axis=1)))
-            commands.append(env.command[ids].copy())
-            got += ids.size
+            recording.add(env, ids, _feet_frame(env, ids) if walking else env.path_frame[ids])
         if ticks % 250 == 0:
-            log.info("%.0f s per robot, %d of %d handover states", ticks * POLICY_DT, got, states)
+            log.info("%.0f s per robot, %d of %d handover states", ticks * POLICY_DT, recording.got, states)
     env.close()
     meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "from_mode": from_mode,
             "policy": str(policy_path), "provenance": policy.metadata.provenance, "seed": seed,
             "num_envs": num_envs, "min_seconds": min_seconds, "small_pushes": small_pushes}
-    return HandoverBank(RefState.concatenate(local).take(slice(0, states)),
-                        ControlHistory(*(np.concatenate([getattr(h, k) for h in history])[:states]
-                                         for k in ("actions", "filter_state"))),
-                        np.concatenate(commands)[:states], meta)
+    return recording.bank(states, meta)
+
+
+def record_motion_ends(policy_paths: list[Path | str], states: int = 4096, *, seed: int = 0,
+                       num_envs: int = 128, num_threads: int = 2, small_pushes: bool = False,
+                       stand_bank: Path | str | None = None) -> HandoverBank:
+    """Run each episodic policy at ``policy_paths`` from standing starts in its training
+    environment and record the state at the end of every motion that gets there: ``states``
+    in all, in equal shares (see the module docstring)."""
+    from puppet.policy.policy import Policy
+
+    policies = [Policy(path) for path in policy_paths]  # checks each file and its robot
+    for path, policy in zip(policy_paths, policies):
+        if policy.kind != "episodic":
+            raise ValueError(f"{path}: a {policy.kind} policy; give only episodic policies, or one walking "
+                             f"or standing policy")
+    stands = HandoverBank.load(stand_bank) if stand_bank else None
+    if stands is not None and stands.from_mode != "stand":
+        raise HandoverBankError(stand_bank, "meta.from_mode", f"{stands.from_mode!r}; the motions start "
+                                "from a bank recorded with the standing policy")
+    recording = _Recording([], [], [])
+    for k, (path, policy) in enumerate(zip(policy_paths, policies)):
+        share = states * (k + 1) // len(policies) - recording.got
+        env = recording_env("episodic", seed=seed + k, num_envs=num_envs, num_threads=num_threads,
+                            small_pushes=small_pushes, motion=policy.metadata.name, stand_bank=stands)
+        # Every episode ends at the motion's end plus half a second, so a motion that gets
+        # there at all does so within this many ticks of its start.
+        max_ticks = int(round(100 * env.task.episode_seconds / POLICY_DT))
+        before, got, ticks = env.phase.copy(), 0, 0
+        for _ in _rollout(policy, env):
+            if got >= share:
+                break
+            if ticks >= max_ticks:
+                raise RuntimeError(f"{path}: {got} of {share} motion ends after {ticks * POLICY_DT:.0f} s; "
+                                   "does the motion run to its end?")
+            ticks += 1
+            # The first tick at phase 1, where the switcher hands over to standing.
+            ids = np.nonzero((env.phase >= 1.0) & (before < 1.0))[0][:share - got]
+            before = env.phase.copy()
+            if ids.size:
+                recording.add(env, ids, env.path_frame[ids])
+                got += ids.size
+            if ticks % 250 == 0:
+                log.info("%s: %.0f s per robot, %d of %d motion ends", policy.metadata.name,
+                         ticks * POLICY_DT, got, share)
+        env.close()
+    meta = {"format_version": FORMAT_VERSION, "robot_hash": ROBOT.hash(), "from_mode": "episodic",
+            "policy": ", ".join(str(p) for p in policy_paths),
+            "motions": [p.metadata.name for p in policies],
+            "provenance": {p.metadata.name: p.metadata.provenance for p in policies}, "seed": seed,
+            "num_envs": num_envs, "stand_bank": str(stand_bank or ""), "small_pushes": small_pushes}
+    return recording.bank(states, meta)
 
 
 def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     p = argparse.ArgumentParser(prog="python -m sim.handover_bank", description=__doc__.split("\n\n")[0])
-    p.add_argument("policy", help="the walking or the standing policy file (.onnx): the mode handed over from")
+    p.add_argument("policy", nargs="+",
+                   help="the policy file(s) (.onnx) of the mode handed over from: the walking or the standing "
+                        "policy, or one or more episodic policies")
     p.add_argument("--out", required=True, help="the bank file to write (.npz)")
     p.add_argument("--states", type=int, default=4096, help="handover states to record (default 4096)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--num-envs", type=int, default=128)
     p.add_argument("--min-seconds", type=float, default=2.0,
-                   help="time walked or stood before a state counts as a handover (default 2)")
+                   help="walking or standing: time walked or stood before a state counts as a handover (default 2)")
+    p.add_argument("--stand-start-bank", metavar="FILE",
+                   help="episodic: start the motions from this bank's standing states (default: the standing "
+                        "reference at rest)")
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--small-pushes", action="store_true",
                    help="record under the criterion's small pushes (default: no random pushes)")
     a = p.parse_args(argv)
     if a.states < 1 or a.num_envs < 1 or a.min_seconds < 0:
         p.error("--states and --num-envs must be at least 1, --min-seconds at least 0")
-    bank = record(a.policy, a.states, seed=a.seed, num_envs=a.num_envs, min_seconds=a.min_seconds,
-                  num_threads=a.threads, small_pushes=a.small_pushes)
+    from puppet.policy.metadata import PolicyFileError
+    from puppet.policy.policy import Policy
+
+    try:
+        kinds = [Policy(path).kind for path in a.policy]
+    except PolicyFileError as e:
+        p.error(str(e))
+    episodic = kinds[0] == "episodic"
+    if episodic != all(k == "episodic" for k in kinds) or (not episodic and len(a.policy) > 1):
+        p.error(f"one walking or standing policy, or episodic policies only; got {', '.join(kinds)}")
+    if a.stand_start_bank and not episodic:
+        p.error("--stand-start-bank: only episodic motions start from standing here")
+    try:
+        if episodic:
+            bank = record_motion_ends(a.policy, a.states, seed=a.seed, num_envs=a.num_envs,
+                                      num_threads=a.threads, small_pushes=a.small_pushes,
+                                      stand_bank=a.stand_start_bank)
+        else:
+            bank = record(a.policy[0], a.states, seed=a.seed, num_envs=a.num_envs, min_seconds=a.min_seconds,
+                          num_threads=a.threads, small_pushes=a.small_pushes)
+    except HandoverBankError as e:
+        p.error(f"--stand-start-bank: {e}")
     bank.save(a.out)
     speed = np.linalg.norm(bank.states.torso_linvel[:, :2], axis=1)
     log.info("wrote %s: %d states, torso speed median %.2f m/s (90th percentile %.2f)", a.out, len(bank),
              np.median(speed), np.percentile(speed, 90))
-
 
 if __name__ == "__main__":
     main()

@@ -114,6 +114,13 @@ class TrainConfig:
     # those stand starts come from, states the standing policy reached with its action history,
     # instead of the standing reference at rest. Empty: the reference's.
     stand_start_bank: str = ""
+    # Standing: the probability that an episode starts where an episodic motion ended, from a
+    # state in ``episodic_start_bank`` (sim.handover_bank, recorded with the episodic
+    # policies): the switcher hands standing over at a motion's end, with its end pose,
+    # momentum and control, which no start at rest or from walking trains. A resumed run keeps
+    # its own unless the flag is given again.
+    episodic_start_probability: float = 0.0
+    episodic_start_bank: str = ""
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -127,7 +134,16 @@ class TrainConfig:
 INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival": 30.0,
              "small_disturbance_gain": 1.0, "default_command_probability": None,
              "edge_command_probability": 0.0, "walk_start_probability": 0.0,
-             "walk_start_bank": "", "stand_start_probability": 0.0, "stand_start_bank": ""}
+             "walk_start_bank": "", "stand_start_probability": 0.0, "stand_start_bank": "",
+             "episodic_start_probability": 0.0, "episodic_start_bank": ""}
+# Starts from another policy's states, by the mode handed over from: the task attribute that
+# holds the bank, what the starts are from, and the refusal for a task without them.
+OTHER_STARTS = {
+    "walk": ("walk_bank", "walking", "only standing starts from walking, not {task}"),
+    "stand": ("stand_bank", "standing", "{task} does not start from standing"),
+    "episodic": ("episodic_bank", "the end of an episodic motion",
+                 "only standing starts from the end of an episodic motion, not {task}"),
+}
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
 # 12-15 s, longer than an episode), so it begins where such a run resumes.
@@ -338,26 +354,22 @@ class Trainer:
             d.set_category_scale(name, gain * (ramp(start) if start > 0 else 1.0))
 
     def _set_task_draws(self, task) -> None:
-        """The task's command draws and its share of starts from the other policy (standing's
-        from walking, walking's from standing)."""
+        """The task's command draws and its share of starts from another policy (standing's
+        from walking and from the episodic motions' ends, walking's and the motions' from
+        standing)."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
-        p_walk, p_stand = self.cfg.walk_start_probability, self.cfg.stand_start_probability
-        if not hasattr(task, "walk_start_probability"):
-            for flag, given in (("--walk-start-probability", p_walk > 0.0),
-                                ("--walk-start-bank", bool(self.cfg.walk_start_bank))):
-                if given:
-                    raise SystemExit(f"{flag}: only standing starts from walking, not {self.cfg.task}")
-        else:
-            task.walk_start_probability = p_walk
-            task.walk_bank = self._start_bank("walk", self.cfg.walk_start_bank)
-        if not hasattr(task, "stand_start_probability"):
-            for flag, given in (("--stand-start-probability", p_stand > 0.0),
-                                ("--stand-start-bank", bool(self.cfg.stand_start_bank))):
-                if given:
-                    raise SystemExit(f"{flag}: standing does not start from standing")
-        else:
-            task.stand_start_probability = p_stand
-            task.stand_bank = self._start_bank("stand", self.cfg.stand_start_bank)
+        for mode, (bank_attr, _, refusal) in OTHER_STARTS.items():
+            p, bank = getattr(self.cfg, f"{mode}_start_probability"), getattr(self.cfg, f"{mode}_start_bank")
+            if not hasattr(task, f"{mode}_start_probability"):
+                for flag, given in ((f"--{mode}-start-probability", p > 0.0), (f"--{mode}-start-bank", bool(bank))):
+                    if given:
+                        raise SystemExit(f"{flag}: {refusal.format(task=self.cfg.task)}")
+            else:
+                setattr(task, f"{mode}_start_probability", p)
+                setattr(task, bank_attr, self._start_bank(mode, bank))
+        if self.cfg.episodic_start_probability > 0.0 and not self.cfg.episodic_start_bank:
+            raise SystemExit("--episodic-start-probability: the starts come from a bank; give --episodic-start-bank "
+                             "(python -m sim.handover_bank with the episodic policies)")
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -369,7 +381,7 @@ class Trainer:
         task.edge_command_probability = p_edge
 
     def _start_bank(self, from_mode: str, path: str):
-        """The run's handover bank from ``from_mode`` (walk or stand) at ``path``, or None for
+        """The run's handover bank from ``from_mode`` (walk, stand or episodic) at ``path``, or None for
         none (a run given one without such starts is refused when it starts training: a resumed
         run's probability is only known once it is loaded)."""
         from sim.handover_bank import HandoverBank, HandoverBankError
@@ -383,7 +395,7 @@ class Trainer:
             raise SystemExit(f"{flag}: {e}") from None
         if bank.from_mode != from_mode:
             raise SystemExit(f"{flag}: {path}: meta.from_mode: {bank.from_mode!r}, this run starts from "
-                             f"{from_mode!r} (record the bank with the {from_mode}ing policy)")
+                             f"{from_mode!r} (record the bank from {OTHER_STARTS[from_mode][1]})")
         log.info("%s starts from %s: %d states of %s", from_mode, path, len(bank), bank.policy)
         return bank
 
@@ -475,10 +487,10 @@ class Trainer:
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
-        for mode, bank, p in (("walk", cfg.walk_start_bank, cfg.walk_start_probability),
-                              ("stand", cfg.stand_start_bank, cfg.stand_start_probability)):
+        for mode, (_, source, _) in OTHER_STARTS.items():
+            p, bank = getattr(cfg, f"{mode}_start_probability"), getattr(cfg, f"{mode}_start_bank")
             if bank and p <= 0.0:
-                raise SystemExit(f"--{mode}-start-bank {bank}: no episode starts from {mode}ing; give "
+                raise SystemExit(f"--{mode}-start-bank {bank}: no episode starts from {source}; give "
                                  f"--{mode}-start-probability above 0, or --{mode}-start-bank '' to drop the bank")
         (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
@@ -639,11 +651,18 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
                         "standing policy (python -m sim.handover_bank), states it reached with its action "
                         "history, instead of the standing reference at rest; '' for the reference's "
                         "(fresh runs: the reference's; resumed runs: the run's own)")
+    p.add_argument("--episodic-start-probability", type=float, default=None,
+                   help="standing: the probability that an episode starts where an episodic motion ended, "
+                        "from a state in --episodic-start-bank (fresh runs: "
+                        f"{d.episodic_start_probability}; resumed runs: the run's own)")
+    p.add_argument("--episodic-start-bank", default=None, metavar="FILE",
+                   help="standing: the handover bank those starts come from, recorded with the episodic "
+                        "policies (python -m sim.handover_bank); '' for none (resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
     # A resumed run keeps its own curriculum, symmetry, survival bonus, small-push gain,
-    # command-draw and walk-start probabilities (INHERITED) unless the flag is given again.
+    # command-draw and start probabilities and banks (INHERITED) unless the flag is given again.
     flags = {"fresh": a.fresh, "reset_critic": a.reset_critic, "action_std": a.action_std,
              "inherit": tuple(k for k in INHERITED if getattr(a, k) is None)}
     for key in flags["inherit"]:
@@ -656,10 +675,10 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         p.error(f"--default-command-probability must be between 0 and 1, got {a.default_command_probability}")
     if not 0.0 <= a.edge_command_probability <= 1.0:
         p.error(f"--edge-command-probability must be between 0 and 1, got {a.edge_command_probability}")
-    if not 0.0 <= a.walk_start_probability <= 1.0:
-        p.error(f"--walk-start-probability must be between 0 and 1, got {a.walk_start_probability}")
-    if not 0.0 <= a.stand_start_probability <= 1.0:
-        p.error(f"--stand-start-probability must be between 0 and 1, got {a.stand_start_probability}")
+    for mode in OTHER_STARTS:
+        value = getattr(a, f"{mode}_start_probability")
+        if not 0.0 <= value <= 1.0:
+            p.error(f"--{mode}-start-probability must be between 0 and 1, got {value}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

@@ -17,12 +17,14 @@ from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import EpisodicTask, StandTask, WalkTask
-from sim.handover_bank import HandoverBank, HandoverBankError, from_frame, record, recording_env, to_frame
+from sim.handover_bank import (HandoverBank, HandoverBankError, from_frame, record, record_motion_ends, recording_env,
+                               to_frame)
 from sim.reference.state import RefState
 from tests.test_env import train_then_resume
 
 WALKING = Path(__file__).resolve().parents[1] / "policies" / "preliminary" / "walking.onnx"
 STANDING = WALKING.with_name("standing.onnx")
+MOTIONS = [WALKING.with_name("tantrum.onnx"), WALKING.with_name("jump.onnx")]
 
 
 def _recorded(tmp_path_factory, policy: Path) -> Path:
@@ -39,6 +41,13 @@ def bank_file(tmp_path_factory):
 @pytest.fixture(scope="module")
 def standing_bank_file(tmp_path_factory):
     return _recorded(tmp_path_factory, STANDING)
+
+
+@pytest.fixture(scope="module")
+def motion_end_bank_file(tmp_path_factory, standing_bank_file):
+    path = tmp_path_factory.mktemp("bank") / "motion_end_bank.npz"
+    record_motion_ends(MOTIONS, 48, seed=2, num_envs=24, stand_bank=standing_bank_file).save(path)
+    return path
 
 
 def _random_states(rng, n) -> RefState:
@@ -157,16 +166,16 @@ def test_the_small_pushes_record_under_the_criterions_table_without_the_large_pu
     assert len(pushed) == 8 and pushed.meta["small_pushes"] is True
 
 
-def _assert_stand_start(env: PuppetEnv, bank: HandoverBank, rows: list[int]) -> None:
+def _assert_placed_with_history(env: PuppetEnv, bank: HandoverBank, rows: list[int]) -> None:
     """Each robot of ``env`` starts from its bank row, placed on the episode's path frame as
-    the state stood on standing's, and with the standing policy's control history."""
+    the state stood on the outgoing policy's, and with that policy's control history."""
     local = to_frame(RefState(*env.torso(), env.q, env.qdot, env.foot_contact()), env.path_frame)
     np.testing.assert_allclose(local.torso_pos[:, :2], bank.states.torso_pos[rows, :2], atol=1e-6)
     # (to within a mm in height: the reset lifts the base until no sole penetrates the floor,
     # as a standing foot in contact does by a fraction of a mm)
     np.testing.assert_allclose(local.torso_pos[:, 2], bank.states.torso_pos[rows, 2], atol=1e-3)
     np.testing.assert_allclose(local.torso_quat, bank.states.torso_quat[rows], atol=1e-6)
-    # The standing policy's last actions and filter state go on into the walk.
+    # The outgoing policy's last actions and filter state go on into the episode.
     h = bank.history
     np.testing.assert_allclose(env.action_prev1, h.actions[rows, 0])
     np.testing.assert_allclose(env.action_prev2, h.actions[rows, 1])
@@ -178,7 +187,7 @@ def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_
     task.stand_start_probability = 1.0
     bank = task.stand_bank = HandoverBank.load(standing_bank_file)
     env, rows = _started_from(task, bank)
-    _assert_stand_start(env, bank, rows)
+    _assert_placed_with_history(env, bank, rows)
     # The walk's head command begins at the standing command's, the velocities as drawn.
     head = ["head_height", "head_roll", "head_pitch", "head_yaw"]
     walk_head = [WalkCommand.names().index(n) for n in head]
@@ -194,7 +203,7 @@ def test_stand_starts_from_a_bank_begin_an_episodic_motion_at_its_start_from_sta
     task.stand_start_probability = 1.0
     bank = task.stand_bank = HandoverBank.load(standing_bank_file)
     env, rows = _started_from(task, bank)
-    _assert_stand_start(env, bank, rows)
+    _assert_placed_with_history(env, bank, rows)
     np.testing.assert_array_equal(env.phase, 0.0)  # where the switcher starts every motion
     env.close()
     # Without the flag the motion starts along its reference (mostly not at phase 0), off the bank.
@@ -204,6 +213,64 @@ def test_stand_starts_from_a_bank_begin_an_episodic_motion_at_its_start_from_sta
     ref, _ = plain.task.reference(plain.path_frame, plain.phase, plain.command)
     np.testing.assert_allclose(plain.q, np.clip(ref.q, ROBOT.lower, ROBOT.upper), atol=1e-9)
     plain.close()
+
+
+def test_motion_end_states_are_each_motions_end_pose_on_its_frame_in_equal_shares(motion_end_bank_file):
+    from sim.reference.episodic import EpisodicMotion
+
+    bank = HandoverBank.load(motion_end_bank_file)
+    assert len(bank) == 48 and bank.from_mode == "episodic" and bank.command.shape == (48, 0)
+    assert bank.meta["motions"] == ["tantrum", "jump"]
+    for k, name in enumerate(bank.meta["motions"]):
+        share = bank.states.take(slice(24 * k, 24 * (k + 1)))
+        end = EpisodicMotion.load(name).evaluate(np.zeros((1, 3)), np.ones(1))
+        start = EpisodicMotion.load(name).evaluate(np.zeros((1, 3)), np.zeros(1))
+        # The pose at the motion's end, on its frame; not some other phase's.
+        end_error = np.abs(share.q - end.q).mean(axis=1)
+        assert np.all(end_error < 0.15), (name, end_error.max())
+        assert np.abs(share.q - end.q).mean() < np.abs(share.q - start.q).mean() or np.allclose(end.q, start.q, atol=0.05)
+        assert np.all(np.linalg.norm(share.torso_pos[:, :2] - end.torso_pos[:, :2], axis=1) < 0.15)
+    # The episodic policies' own control: their last actions, not a held pose.
+    held = target_to_action(np.clip(bank.states.q, ROBOT.lower, ROBOT.upper))
+    assert np.abs(bank.history.actions[:, 0] - held).mean() > 1e-3
+    assert np.isfinite(bank.history.filter_state).all()
+
+
+def test_standing_starts_from_a_motions_end_on_its_frame_with_its_control_and_its_own_command(motion_end_bank_file):
+    task = StandTask()
+    task.episodic_start_probability = 1.0
+    bank = task.episodic_bank = HandoverBank.load(motion_end_bank_file)
+    env, rows = _started_from(task, bank)
+    _assert_placed_with_history(env, bank, rows)
+    # The switcher gives standing the command of the moment: the episode's, as drawn.
+    np.testing.assert_array_equal(env.command, env.command_target)
+    env.close()
+    # Beside walk starts, each start is one or the other.
+    task.walk_start_probability, task.episodic_start_probability = 0.5, 0.5
+    rng = np.random.default_rng(3)
+    frame = np.zeros((200, 3))
+    ref, history = task.start_state(rng, frame, np.zeros(200), task.sample_commands(rng, 200))
+    from_bank = history.given()
+    assert 20 < from_bank.sum() < 80  # half the half not taken by the walk starts (reference walks hold none)
+    bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)
+    matched = [np.abs(bank_q - q).max(axis=1).min() < 1e-9 for q in np.clip(ref.q, ROBOT.lower, ROBOT.upper)]
+    np.testing.assert_array_equal(matched, from_bank)
+
+
+def test_motion_end_recording_refuses_other_policies_and_a_walking_bank(bank_file, tmp_path, capsys):
+    from sim.handover_bank import main
+
+    with pytest.raises(ValueError, match="give only episodic policies"):
+        record_motion_ends([MOTIONS[0], STANDING], 8, num_envs=4)
+    with pytest.raises(HandoverBankError, match="meta.from_mode: 'walk'"):
+        record_motion_ends(MOTIONS, 8, num_envs=4, stand_bank=bank_file)
+    with pytest.raises(SystemExit):
+        main([str(MOTIONS[0]), str(WALKING), "--out", str(tmp_path / "x.npz")])
+    assert "episodic policies only; got episodic, periodic" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main([str(WALKING), "--stand-start-bank", str(bank_file), "--out", str(tmp_path / "x.npz")])
+    assert "only episodic motions start from standing" in capsys.readouterr().err
+    assert not (tmp_path / "x.npz").exists()
 
 
 def _broken(bank_file, tmp_path, **change):
@@ -253,16 +320,19 @@ def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_f
 
 
 @pytest.mark.parametrize("task, mode, other, refusal", [
-    ("standing", "walk", "walking", "only standing"),
+    ("standing", "walk", "walking", "only standing starts from walking, not walking"),
     ("walking", "stand", "standing", "standing does not start from standing"),
     ("tantrum", "stand", "standing", "standing does not start from standing"),
+    ("standing", "episodic", "tantrum", "only standing starts from the end of an episodic motion, not tantrum"),
 ])
 def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(task, mode, other, refusal, bank_file,
-                                                                               standing_bank_file, tmp_path):
+                                                                               standing_bank_file, motion_end_bank_file,
+                                                                               tmp_path):
     from sim.train import Trainer, parse_args
 
-    right, wrong = (bank_file, standing_bank_file) if mode == "walk" else (standing_bank_file, bank_file)
-    wrong_mode = "stand" if mode == "walk" else "walk"
+    banks = {"walk": bank_file, "stand": standing_bank_file, "episodic": motion_end_bank_file}
+    right, wrong_mode = banks[mode], "stand" if mode == "walk" else "walk"
+    wrong = banks[wrong_mode]
     probability, bank = (f"--{mode}-start-probability", "0.5"), f"--{mode}-start-bank"
 
     def trainer(name: str, *flags: str, task: str = task) -> Trainer:
@@ -283,6 +353,9 @@ def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(ta
         trainer("wrong", *probability, bank, str(wrong))
     with pytest.raises(SystemExit, match="absent.npz: file: not found"):
         trainer("absent", *probability, bank, str(tmp_path / "absent.npz"))
+    if mode == "episodic":  # no reference to fall back on: the starts need their bank
+        with pytest.raises(SystemExit, match="give --episodic-start-bank"):
+            trainer("bankless", *probability)
 
 
 def test_a_moved_run_resumes_with_the_bank_in_its_own_directory(bank_file, tmp_path):

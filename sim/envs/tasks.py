@@ -101,6 +101,12 @@ class StandTask(Task):
     that only ever starts at rest meets that momentum first in use. With a ``walk_bank``
     (sim.handover_bank) those starts are states the walking policy itself reached there. As
     the switcher does, the standing command's head fields start at the walking command's.
+
+    With probability ``episodic_start_probability`` an episode starts instead from an
+    ``episodic_bank`` state: where an episodic motion ended (phase 1) and the switcher hands
+    standing over, with the motion's end pose, momentum and control history, on the motion's
+    path frame. Standing then takes the episode's command as drawn, as the switcher gives it
+    the command of the moment.
     """
 
     kind = "perpetual"
@@ -112,6 +118,8 @@ class StandTask(Task):
     edge_command_probability = 0.0  # per entry (training's --edge-command-probability)
     walk_start_probability = 0.0  # per episode (training's --walk-start-probability)
     walk_bank = None  # a HandoverBank (training's --walk-start-bank)
+    episodic_start_probability = 0.0  # per episode (training's --episodic-start-probability)
+    episodic_bank = None  # a HandoverBank from episodic motions (training's --episodic-start-bank)
 
     def __init__(self):
         from sim.reference.standing import StandingReference
@@ -121,12 +129,25 @@ class StandTask(Task):
 
     def start_state(self, rng, frame, phase, command):
         ref, _ = super().start_state(rng, frame, phase, command)
+        history = None
         moving = _other_starts(rng, len(ref), self.walk_start_probability)
-        if moving is None:
-            return ref, None
-        walk, walk_command, walk_history = self.walk_handover(rng, frame[moving])
-        command[moving] = with_head_of(command[moving], StandCommand, walk_command, WalkCommand)
-        return ref.where(moving, walk), _histories(len(ref), moving, walk_history)
+        if moving is not None:
+            walk, walk_command, walk_history = self.walk_handover(rng, frame[moving])
+            command[moving] = with_head_of(command[moving], StandCommand, walk_command, WalkCommand)
+            ref, history = ref.where(moving, walk), _histories(len(ref), moving, walk_history)
+        ended = _other_starts(rng, len(ref), self.episodic_start_probability)
+        if ended is not None and moving is not None:
+            ended &= ~moving  # a walk start stays one
+        if ended is not None and ended.any():
+            if self.episodic_bank is None:
+                raise ValueError("episodic starts need an episodic_bank (training's --episodic-start-bank)")
+            end, _, end_history = self.episodic_bank.sample(rng, frame[ended])
+            if history is None:
+                history = _histories(len(ref), ended, end_history)
+            else:
+                history.put(ended, end_history)
+            ref = ref.where(ended, end)
+        return ref, history
 
     def walk_handover(self, rng, frame):
         """States in ``frame`` (N, 3) where the switcher leaves a walk, the walking commands
