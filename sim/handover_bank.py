@@ -20,11 +20,11 @@ state the outgoing *policy* has reached, not from its reference:
   at rest) and keeps the state at the first tick at phase 1 of every motion that got there,
   in the coordinates of the motion's frame; the bank holds equal shares of the motions.
 
-Both run in the training environment of the recorded policy (its randomisation, commands over
-their full ranges), without random pushes or, with ``--small-pushes``, under the criterion's
-small ones (the paper's table at scale 1, no large push): the states the runtime hands over
-in while the small pushes act. An episode of the other task then starts from one of the
-states, placed on its own path frame.
+All three run in the training environment of the recorded policy (its randomisation,
+commands over their full ranges), without random pushes or, with ``--small-pushes``, under
+the criterion's small ones (the paper's table at scale 1, no large push): the states the
+runtime hands over in while the small pushes act. An episode of the other task then starts
+from one of the states, placed on its own path frame.
 
     python -m sim.handover_bank policies/preliminary/walking.onnx --small-pushes --out policies/checkpoints/standing/handover_bank.npz
     python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
@@ -37,8 +37,9 @@ runtime's control runs on through a switch, so the setpoints go on from the outg
 policy's), the outgoing policy's command at each handover, and a JSON ``meta`` entry: format,
 robot hash, the mode handed over from (``from_mode``: walk, stand or episodic; walk where
 absent, as in the first banks), the policy file and its provenance (episodic: the files and
-``motions``, their ids), seed, time before a handover and
-whether the small pushes were on (``small_pushes``; false where absent).
+``motions``, their ids), seed, time before a handover (walking and standing; episodic: the
+standing bank the motions started from) and whether the small pushes were on
+(``small_pushes``; false where absent).
 """
 
 from __future__ import annotations
@@ -378,6 +379,10 @@ def record_motion_ends(policy_paths: list[Path | str], states: int = 4096, *, se
         share = states * (k + 1) // len(policies) - recording.got
         env = recording_env("episodic", seed=seed + k, num_envs=num_envs, num_threads=num_threads,
                             small_pushes=small_pushes, motion=policy.metadata.name, stand_bank=stands)
+        if abs(env.task.duration - policy.metadata.duration) > 1e-9:  # the runtime's phase runs on the file's
+            env.close()
+            raise ValueError(f"{path}: duration {policy.metadata.duration} s, the motion file "
+                             f"{env.task.duration} s; export the policy again for the motion as it is")
         # Every episode ends at the motion's end plus half a second, so a motion that gets
         # there at all does so within this many ticks of its start.
         max_ticks = int(round(100 * env.task.episode_seconds / POLICY_DT))

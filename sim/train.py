@@ -137,12 +137,13 @@ INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival":
              "walk_start_bank": "", "stand_start_probability": 0.0, "stand_start_bank": "",
              "episodic_start_probability": 0.0, "episodic_start_bank": ""}
 # Starts from another policy's states, by the mode handed over from: the task attribute that
-# holds the bank, what the starts are from, and the refusal for a task without them.
+# holds the bank, what the starts are from, the refusal for a task without them and what
+# the bank is recorded with.
 OTHER_STARTS = {
-    "walk": ("walk_bank", "walking", "only standing starts from walking, not {task}"),
-    "stand": ("stand_bank", "standing", "{task} does not start from standing"),
+    "walk": ("walk_bank", "walking", "only standing starts from walking, not {task}", "the walking policy"),
+    "stand": ("stand_bank", "standing", "{task} does not start from standing", "the standing policy"),
     "episodic": ("episodic_bank", "the end of an episodic motion",
-                 "only standing starts from the end of an episodic motion, not {task}"),
+                 "only standing starts from the end of an episodic motion, not {task}", "the episodic policies"),
 }
 # The iteration each disturbance category began at, for checkpoints saved before this was
 # recorded: those never trained with the large torso push (a reset drew a whole off duration,
@@ -358,18 +359,18 @@ class Trainer:
         from walking and from the episodic motions' ends, walking's and the motions' from
         standing)."""
         p_default, p_edge = self.cfg.default_command_probability, self.cfg.edge_command_probability
-        for mode, (bank_attr, _, refusal) in OTHER_STARTS.items():
+        for mode, (bank_attr, _, refusal, _) in OTHER_STARTS.items():
             p, bank = getattr(self.cfg, f"{mode}_start_probability"), getattr(self.cfg, f"{mode}_start_bank")
             if not hasattr(task, f"{mode}_start_probability"):
                 for flag, given in ((f"--{mode}-start-probability", p > 0.0), (f"--{mode}-start-bank", bool(bank))):
                     if given:
                         raise SystemExit(f"{flag}: {refusal.format(task=self.cfg.task)}")
             else:
-                setattr(task, f"{mode}_start_probability", p)
-                setattr(task, bank_attr, self._start_bank(mode, bank))
-        if self.cfg.episodic_start_probability > 0.0 and not self.cfg.episodic_start_bank:
-            raise SystemExit("--episodic-start-probability: the starts come from a bank; give --episodic-start-bank "
-                             "(python -m sim.handover_bank with the episodic policies)")
+                bank = self._start_bank(mode, bank)
+                # Episodic starts have no reference to fall back on. Until a resumed run's own
+                # bank is loaded there are none; train() refuses a run that still has no bank.
+                setattr(task, f"{mode}_start_probability", 0.0 if mode == "episodic" and bank is None else p)
+                setattr(task, bank_attr, bank)
         if task.command_type is None:
             for flag, given in (("--default-command-probability", p_default is not None),
                                 ("--edge-command-probability", p_edge > 0.0)):
@@ -395,7 +396,7 @@ class Trainer:
             raise SystemExit(f"{flag}: {e}") from None
         if bank.from_mode != from_mode:
             raise SystemExit(f"{flag}: {path}: meta.from_mode: {bank.from_mode!r}, this run starts from "
-                             f"{from_mode!r} (record the bank from {OTHER_STARTS[from_mode][1]})")
+                             f"{from_mode!r} (record the bank with {OTHER_STARTS[from_mode][3]})")
         log.info("%s starts from %s: %d states of %s", from_mode, path, len(bank), bank.policy)
         return bank
 
@@ -487,11 +488,14 @@ class Trainer:
     # -- loop -----------------------------------------------------------------------------
     def train(self) -> None:
         cfg = self.cfg
-        for mode, (_, source, _) in OTHER_STARTS.items():
+        for mode, (_, source, _, _) in OTHER_STARTS.items():
             p, bank = getattr(cfg, f"{mode}_start_probability"), getattr(cfg, f"{mode}_start_bank")
             if bank and p <= 0.0:
                 raise SystemExit(f"--{mode}-start-bank {bank}: no episode starts from {source}; give "
                                  f"--{mode}-start-probability above 0, or --{mode}-start-bank '' to drop the bank")
+        if cfg.episodic_start_probability > 0.0 and not cfg.episodic_start_bank:
+            raise SystemExit("--episodic-start-probability: the starts come from a bank; give --episodic-start-bank "
+                             "(python -m sim.handover_bank with the episodic policies)")
         (self.dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(cfg), sort_keys=False))
         signal.signal(signal.SIGTERM, lambda *_: setattr(self, "_stop", True))
         start_wall = time.time()

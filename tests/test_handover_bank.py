@@ -224,16 +224,41 @@ def test_motion_end_states_are_each_motions_end_pose_on_its_frame_in_equal_share
     for k, name in enumerate(bank.meta["motions"]):
         share = bank.states.take(slice(24 * k, 24 * (k + 1)))
         end = EpisodicMotion.load(name).evaluate(np.zeros((1, 3)), np.ones(1))
-        start = EpisodicMotion.load(name).evaluate(np.zeros((1, 3)), np.zeros(1))
-        # The pose at the motion's end, on its frame; not some other phase's.
+        # The pose at the motion's end, on its frame (which tick: the test below).
         end_error = np.abs(share.q - end.q).mean(axis=1)
         assert np.all(end_error < 0.15), (name, end_error.max())
-        assert np.abs(share.q - end.q).mean() < np.abs(share.q - start.q).mean() or np.allclose(end.q, start.q, atol=0.05)
         assert np.all(np.linalg.norm(share.torso_pos[:, :2] - end.torso_pos[:, :2], axis=1) < 0.15)
     # The episodic policies' own control: their last actions, not a held pose.
     held = target_to_action(np.clip(bank.states.q, ROBOT.lower, ROBOT.upper))
     assert np.abs(bank.history.actions[:, 0] - held).mean() > 1e-3
     assert np.isfinite(bank.history.filter_state).all()
+
+
+def test_a_motion_end_is_the_state_after_the_tick_that_takes_the_phase_to_1(standing_bank_file):
+    from puppet.control.phase import advance_episodic
+    from puppet.robot import POLICY_DT
+
+    policy, n = Policy(MOTIONS[1]), 6  # the jump, the shortest motion
+    bank = record_motion_ends([MOTIONS[1]], n, seed=5, num_envs=n, stand_bank=standing_bank_file)
+    # The runtime's phase from 0 (the switcher's start) to 1: the ticks a motion takes.
+    ticks, phase = 0, np.zeros(1)
+    while phase[0] < 1.0:
+        phase, ticks = advance_episodic(phase, policy.metadata.duration, POLICY_DT), ticks + 1
+    # Replay the recorder's rollout; a robot is at its motion's end after that many ticks of
+    # its episode (one that fell in between has started again).
+    env = recording_env("episodic", seed=5, num_envs=n, motion="jump", stand_bank=HandoverBank.load(standing_bank_file))
+    name, obs, ends = policy.session.get_inputs()[0].name, env.observations()[0], []
+    while len(ends) < n:
+        a = policy.session.run(None, {name: obs.astype(np.float32)})[0].astype(float)
+        (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
+        for i in np.nonzero(env.episode_length == ticks)[0]:
+            world = RefState(*(x[[i]] for x in env.torso()), env.q[[i]], env.qdot[[i]], env.foot_contact()[[i]])
+            ends.append((to_frame(world, env.path_frame[[i]]), env.action_prev1[i].copy()))
+    env.close()
+    for row, (state, action) in enumerate(ends[:n]):
+        np.testing.assert_allclose(bank.states.q[row], state.q[0], atol=1e-5)
+        np.testing.assert_allclose(bank.states.torso_pos[row], state.torso_pos[0], atol=1e-5)
+        np.testing.assert_allclose(bank.history.actions[row, 0], action, atol=1e-5)
 
 
 def test_standing_starts_from_a_motions_end_on_its_frame_with_its_control_and_its_own_command(motion_end_bank_file):
@@ -355,7 +380,15 @@ def test_training_takes_a_bank_keeps_it_on_resume_and_refuses_it_where_unused(ta
         trainer("absent", *probability, bank, str(tmp_path / "absent.npz"))
     if mode == "episodic":  # no reference to fall back on: the starts need their bank
         with pytest.raises(SystemExit, match="give --episodic-start-bank"):
-            trainer("bankless", *probability)
+            trainer("bankless", *probability).train()
+        # A resumed run given only a new probability keeps its own bank.
+        cfg, flags = parse_args(base + ["--iterations", "3", probability[0], "0.7"])
+        again = Trainer(cfg)
+        assert again.load(inherit=flags["inherit"])
+        assert again.env.task.episodic_start_probability == 0.7
+        assert len(again.env.task.episodic_bank) == 48
+        again.train()  # the run's bank counts: no refusal
+        assert again.iteration == 3
 
 
 def test_a_moved_run_resumes_with_the_bank_in_its_own_directory(bank_file, tmp_path):
