@@ -44,6 +44,10 @@ included. Each part needs the standing policy and its own (walking, jump;
 switching: walking or an episodic one); without them it is skipped with a line
 naming the missing file. They go under "figures" and "push_survival" in
 results.json and in sections of results.md.
+
+results.json also records the SHA-256 of the policy files each entry was measured with
+(``policies``); ``--only TASK --update`` re-runs TASK and keeps the rest of an earlier run's
+results where those files are unchanged (sim/evaluate_update.py).
 """
 
 from __future__ import annotations
@@ -363,7 +367,13 @@ def main(argv=None) -> None:
     p.add_argument("--push-seconds", type=float, default=30.0, help="length of each push-survival trial")
     p.add_argument("--no-disturbances", action="store_true",
                    help="run the trials without disturbances (a control; the criterion has the small ones)")
+    p.add_argument("--update", action="store_true",
+                   help="with --only: re-run those tasks and keep every other entry of the results in --out, "
+                        "figures included; refused where one was measured with another policy file "
+                        "(sim/evaluate_update.py)")
     a = p.parse_args(argv)
+    if a.update and not a.only:
+        p.error("--update re-runs the tasks given with --only; without it, run the whole evaluation")
     from puppet.policy.library import PolicyLibrary
 
     library = PolicyLibrary.load(a.policies)
@@ -376,17 +386,30 @@ def main(argv=None) -> None:
     if missing:
         raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}"
                          + (" (handover needs standing and walking)" if "handover" in missing else ""))
-    results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None,
-                       a.first_seed)
-    a.out.mkdir(parents=True, exist_ok=True)
-    table = markdown(results, "Disturbances: none (a control run; the criterion has the small ones)."
-                     if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).")
-    if not a.no_figures:
-        from sim import evaluate_figures
+    from sim import evaluate_figures, evaluate_update
 
-        extra = evaluate_figures.run(a.policies, a.out, a.push_trials, a.workers, a.push_seconds)
-        results = {**results, **extra}
-        table += "\n" + evaluate_figures.markdown(extra)
+    hashes = evaluate_update.policy_hashes(library)
+    disturbances = "none" if a.no_disturbances else "small"
+    try:
+        if a.update:  # refused before any trial runs where the kept entries are stale
+            evaluate_update.merged(a.out / "results.json", dict.fromkeys(tasks), hashes, disturbances)
+        results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None,
+                           a.first_seed)
+        if a.update:
+            results = evaluate_update.merged(a.out / "results.json", results, hashes, disturbances)
+    except evaluate_update.UpdateRefused as e:
+        raise SystemExit(f"--update: {e}") from None
+    a.out.mkdir(parents=True, exist_ok=True)
+    if not a.update:
+        if not a.no_figures:
+            results |= evaluate_figures.run(a.policies, a.out, a.push_trials, a.workers, a.push_seconds)
+        results |= {"policies": evaluate_update.provenance(results, hashes), "disturbances": disturbances}
+    sections = {k: results[k] for k in evaluate_update.SECTION_MODES if k in results}
+    table = markdown({k: r for k, r in results.items() if k not in sections and k not in evaluate_update.META},
+                     "Disturbances: none (a control run; the criterion has the small ones)."
+                     if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).")
+    if sections:
+        table += "\n" + evaluate_figures.markdown(sections)
     (a.out / "results.json").write_text(json.dumps(results, indent=2))
     (a.out / "results.md").write_text(table)
     print(table)

@@ -281,3 +281,53 @@ def test_the_cli_writes_figures_and_push_survival_beside_the_table(policies, tmp
     main(["--policies", str(policies), "--only", "standing", "--trials", "1", "--workers", "1",
           "--no-figures", "--out", str(tmp_path / "plain")])
     assert "figures" not in json.loads((tmp_path / "plain" / "results.json").read_text())
+
+
+def test_an_update_reruns_one_task_and_keeps_the_rest_only_while_their_policy_files_are_unchanged(policies, tmp_path):
+    import hashlib
+    import json
+    import shutil
+
+    folder = tmp_path / "policies"
+    shutil.copytree(policies, folder)
+    out = tmp_path / "eval"
+    base = ["--policies", str(folder), "--workers", "1", "--no-figures", "--out", str(out)]
+    main(base + ["--only", "walking", "jump", "--trials", "2"])
+    first = json.loads((out / "results.json").read_text())
+
+    def sha(name):
+        return hashlib.sha256((folder / name).read_bytes()).hexdigest()
+
+    assert first["policies"] == {"walking": {"stand": sha("standing.onnx"), "walk": sha("walking.onnx")},
+                                 "jump": {"stand": sha("standing.onnx"), "episodic:jump": sha("jump.onnx")}}
+    assert first["disturbances"] == "small"
+    # A new jump: its entry is measured again, walking's is kept as it was.
+    make_policy(folder, "episodic", "jump", seed=7, duration=2.4, scale=1.0)
+    main(base + ["--only", "jump", "--trials", "3", "--update"])
+    second = json.loads((out / "results.json").read_text())
+    assert second["walking"] == first["walking"] and second["jump"]["trials"] == 3
+    assert second["policies"]["jump"]["episodic:jump"] == sha("jump.onnx") != first["policies"]["jump"]["episodic:jump"]
+    assert second["policies"]["walking"] == first["policies"]["walking"]
+    md = (out / "results.md").read_text()
+    assert "| walking | 2 |" in md and "| jump | 3 |" in md
+    # A new walking policy: keeping walking's entry would be stale, so nothing is written.
+    written = (out / "results.json").read_bytes()
+    make_policy(folder, "periodic", seed=8)
+    with pytest.raises(SystemExit, match="walking: measured with a walk policy that is now another file; "
+                                         "re-run --only walking"):
+        main(base + ["--only", "jump", "--trials", "1", "--update"])
+    assert (out / "results.json").read_bytes() == written
+    main(base + ["--only", "walking", "--trials", "1", "--update"])  # re-run it: accepted
+    assert json.loads((out / "results.json").read_text())["policies"]["walking"]["walk"] == sha("walking.onnx")
+    # Other disturbances, a file written before policies were recorded, or no --only: refused.
+    with pytest.raises(SystemExit, match="disturbances: 'small', this run's 'none'"):
+        main(base + ["--only", "jump", "--trials", "1", "--update", "--no-disturbances"])
+    legacy = json.loads((out / "results.json").read_text())
+    del legacy["policies"]
+    (out / "results.json").write_text(json.dumps(legacy))
+    with pytest.raises(SystemExit, match="policies: not recorded"):
+        main(base + ["--only", "jump", "--trials", "1", "--update"])
+    with pytest.raises(SystemExit):
+        main(base + ["--update"])
+    with pytest.raises(SystemExit, match="results.json: file: not found"):
+        main(base[:-1] + [str(tmp_path / "elsewhere"), "--only", "jump", "--update"])
