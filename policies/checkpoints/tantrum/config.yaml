@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 24.0
+budget_minutes: 80.0
 save_every: 10
 curriculum_iterations: 200
 command_scale_start: 0.1
@@ -25,3 +25,7 @@ extra_survival: 30.0
 small_disturbance_gain: 1.0
 default_command_probability: null
 edge_command_probability: 0.0
+walk_start_probability: 0.0
+walk_start_bank: ''
+stand_start_probability: 0.5
+stand_start_bank: policies/checkpoints/walking/standing_bank.npz
