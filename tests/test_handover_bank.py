@@ -87,22 +87,24 @@ def test_recorded_states_are_the_walking_policys_at_a_window_start_after_walking
     assert vx.min() < -0.1 and vx.max() > 0.3
 
 
-def _started_from(task, bank: HandoverBank) -> tuple[PuppetEnv, list[int]]:
-    """An environment of ``task`` whose every episode started from ``bank``, and the bank row
-    each robot started from (its joints, as the reset clips them)."""
+def _started_from(task, mode: str, bank_file) -> tuple[PuppetEnv, HandoverBank, list[int]]:
+    """An environment of ``task`` whose every episode started from the bank at ``bank_file``
+    (the task's starts from ``mode``: walk, stand or episodic), the bank, and the bank row each
+    robot started from (its joints, as the reset clips them)."""
+    bank = HandoverBank.load(bank_file)
+    setattr(task, f"{mode}_start_probability", 1.0)
+    setattr(task, f"{mode}_bank", bank)
     env = PuppetEnv(task, EnvConfig(num_envs=16, seed=4, init_joint_noise=0.0, randomize=False,
                                     disturbances=False))
     bank_q = np.clip(bank.states.q, ROBOT.lower, ROBOT.upper)
     rows = [int(np.argmin(np.abs(bank_q - q).max(axis=1))) for q in env.q]
     np.testing.assert_allclose(bank_q[rows], env.q, atol=1e-9)
-    return env, rows
+    return env, bank, rows
 
 
 def test_walk_starts_from_a_bank_stand_on_the_standing_path_frame_with_the_walks_actions(bank_file):
     task = StandTask()
-    task.walk_start_probability = 1.0
-    bank = task.walk_bank = HandoverBank.load(bank_file)
-    env, rows = _started_from(task, bank)
+    env, bank, rows = _started_from(task, "walk", bank_file)
     # Every start is a bank state placed so that its feet frame is the episode's path frame:
     # exactly where the reset left the legs as recorded, within a few mm and mrad where it
     # clipped a leg joint to its range, which moves a foot.
@@ -184,9 +186,7 @@ def _assert_placed_with_history(env: PuppetEnv, bank: HandoverBank, rows: list[i
 
 def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_and_head(standing_bank_file):
     task = WalkTask()
-    task.stand_start_probability = 1.0
-    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
-    env, rows = _started_from(task, bank)
+    env, bank, rows = _started_from(task, "stand", standing_bank_file)
     _assert_placed_with_history(env, bank, rows)
     # The walk's head command begins at the standing command's, the velocities as drawn.
     head = ["head_height", "head_roll", "head_pitch", "head_yaw"]
@@ -200,9 +200,7 @@ def test_stand_starts_from_a_bank_walk_on_standings_path_frame_with_its_actions_
 
 def test_stand_starts_from_a_bank_begin_an_episodic_motion_at_its_start_from_standings_state(standing_bank_file):
     task = EpisodicTask("tantrum")
-    task.stand_start_probability = 1.0
-    bank = task.stand_bank = HandoverBank.load(standing_bank_file)
-    env, rows = _started_from(task, bank)
+    env, bank, rows = _started_from(task, "stand", standing_bank_file)
     _assert_placed_with_history(env, bank, rows)
     np.testing.assert_array_equal(env.phase, 0.0)  # where the switcher starts every motion
     env.close()
@@ -263,9 +261,7 @@ def test_a_motion_end_is_the_state_after_the_tick_that_takes_the_phase_to_1(stan
 
 def test_standing_starts_from_a_motions_end_on_its_frame_with_its_control_and_its_own_command(motion_end_bank_file):
     task = StandTask()
-    task.episodic_start_probability = 1.0
-    bank = task.episodic_bank = HandoverBank.load(motion_end_bank_file)
-    env, rows = _started_from(task, bank)
+    env, bank, rows = _started_from(task, "episodic", motion_end_bank_file)
     _assert_placed_with_history(env, bank, rows)
     # The switcher gives standing the command of the moment: the episode's, as drawn.
     np.testing.assert_array_equal(env.command, env.command_target)

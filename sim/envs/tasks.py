@@ -78,6 +78,21 @@ class StartsFromStanding:
     stand_bank = None  # a HandoverBank from standing (training's --stand-start-bank)
     _standing = None  # the standing reference, built on the first start without a bank
 
+    def start_state(self, rng, frame, phase, command):
+        """As Task's, with the stand starts drawn; ``took_over_from_standing`` moves their rows
+        of ``phase`` and ``command`` to where the switcher starts the task."""
+        ref, _ = super().start_state(rng, frame, phase, command)
+        still = _other_starts(rng, len(ref), self.stand_start_probability)
+        if still is None:
+            return ref, None
+        stand, stand_command, stand_history = self.stand_handover(rng, frame[still])
+        self.took_over_from_standing(still, stand_command, phase, command)
+        return ref.where(still, stand), _histories(len(ref), still, stand_history)
+
+    def took_over_from_standing(self, still, stand_command, phase, command) -> None:
+        """Rows ``still`` start from standing, whose command there was ``stand_command``."""
+        raise NotImplementedError
+
     def stand_handover(self, rng, frame):
         """States on standing path frames ``frame`` (N, 3) that standing hands over in, the
         standing commands there and the standing policy's control history: the bank's, or else
@@ -212,19 +227,12 @@ class WalkTask(StartsFromStanding, Task):
         # phase exactly as training did.
         self.timing = walk_timing(self.generator, LEFT_STEP_PHASE, RIGHT_STEP_PHASE)
 
-    def start_state(self, rng, frame, phase, command):
-        """As Task's; a stand start also moves its entry of ``phase`` to the walk's start phase
-        for its command."""
-        ref, _ = super().start_state(rng, frame, phase, command)
-        still = _other_starts(rng, len(ref), self.stand_start_probability)
-        if still is None:
-            return ref, None
-        stand, stand_command, stand_history = self.stand_handover(rng, frame[still])
+    def took_over_from_standing(self, still, stand_command, phase, command) -> None:
+        """The walk's start phase for each command; the head command starts at standing's."""
         names = WalkCommand.names()
         vy, yaw_rate = command[still, names.index("vy")], command[still, names.index("yaw_rate")]
         phase[still] = walk_start_phase(vy, yaw_rate, self.timing.left_step_phase, self.timing.right_step_phase)
         command[still] = with_head_of(command[still], WalkCommand, stand_command, StandCommand)
-        return ref.where(still, stand), _histories(len(ref), still, stand_history)
 
     def sample_commands(self, rng, n):
         cmd = _uniform_commands(WalkCommand, rng, n, self.default_command_probability,
@@ -277,15 +285,9 @@ class EpisodicTask(StartsFromStanding, Task):
         self.boosts = tuple(WeightBoost(term, w.phi_start, w.phi_end, w.extra_weight)
                             for w in self.motion.boosts for term in w.terms)
 
-    def start_state(self, rng, frame, phase, command):
-        """As Task's; a stand start also moves its entry of ``phase`` to 0."""
-        ref, _ = super().start_state(rng, frame, phase, command)
-        still = _other_starts(rng, len(ref), self.stand_start_probability)
-        if still is None:
-            return ref, None
-        stand, _, stand_history = self.stand_handover(rng, frame[still])
+    def took_over_from_standing(self, still, stand_command, phase, command) -> None:
+        """Phase 0, where the switcher starts every motion (a motion has no command)."""
         phase[still] = 0.0
-        return ref.where(still, stand), _histories(len(ref), still, stand_history)
 
     def sample_commands(self, rng, n):
         return np.zeros((n, 0))
