@@ -45,9 +45,12 @@ switching: walking or an episodic one); without them it is skipped with a line
 naming the missing file. They go under "figures" and "push_survival" in
 results.json and in sections of results.md.
 
-results.json also records the SHA-256 of the policy files each entry was measured with
-(``policies``); ``--only TASK --update`` re-runs TASK and keeps the rest of an earlier run's
-results where those files are unchanged (sim/evaluate_update.py).
+``--only`` names tasks and sections ("figures", "push_survival"): named sections run and no
+others; with tasks alone both run unless ``--no-figures``. results.json also records the
+SHA-256 of the policy files each entry was measured with (``policies``); ``--only TASK
+--update`` re-runs TASK (or a section) and keeps the rest of an earlier run's results where
+those files are unchanged (sim/evaluate_update.py): after a new jump,
+``--only jump figures --update``.
 """
 
 from __future__ import annotations
@@ -354,7 +357,9 @@ def main(argv=None) -> None:
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
     p = argparse.ArgumentParser(prog="python -m sim.evaluate", description=__doc__.splitlines()[0])
     p.add_argument("--policies", type=Path, default=REPO / "policies")
-    p.add_argument("--only", nargs="+", help="tasks to evaluate (default: every policy file's task; handover on request)")
+    p.add_argument("--only", nargs="+",
+                   help="tasks to evaluate (default: every policy file's task; handover on request) and "
+                        "sections to run (figures, push_survival; default: both, unless --no-figures)")
     p.add_argument("--trials", type=int, default=200)
     p.add_argument("--first-seed", type=int, default=0,
                    help="trials use seeds from this one on (another set confirms a result on new draws)")
@@ -368,46 +373,52 @@ def main(argv=None) -> None:
     p.add_argument("--no-disturbances", action="store_true",
                    help="run the trials without disturbances (a control; the criterion has the small ones)")
     p.add_argument("--update", action="store_true",
-                   help="with --only: re-run those tasks and keep every other entry of the results in --out, "
-                        "figures included; refused where one was measured with another policy file "
+                   help="with --only: re-run those tasks (and sections) and keep every other entry of the "
+                        "results in --out; refused where one was measured with another policy file "
                         "(sim/evaluate_update.py)")
     a = p.parse_args(argv)
     if a.update and not a.only:
         p.error("--update re-runs the tasks given with --only; without it, run the whole evaluation")
     from puppet.policy.library import PolicyLibrary
+    from sim import evaluate_figures, evaluate_update
 
+    named = [t for t in a.only or () if t in evaluate_update.SECTION_MODES]
+    if named and a.no_figures:
+        p.error(f"--only {' '.join(named)} runs what --no-figures leaves out; give one of them")
+    # Sections named run and no others; tasks alone run both, except in an update.
+    to_run = named or ([] if a.no_figures or a.update else list(evaluate_update.SECTION_MODES))
     library = PolicyLibrary.load(a.policies)
     available = [{"stand": "standing", "walk": "walking"}.get(m, episodic_name(m))
                  for m in library.modes]
-    tasks = a.only or available
+    tasks = [t for t in a.only if t not in named] if a.only else available
     if "handover" in tasks:  # asked for by name; it takes both policies
         available += ["handover"] if {"standing", "walking"} <= set(available) else []
     missing = [t for t in tasks if t not in available]
     if missing:
         raise SystemExit(f"{a.policies}: no policy file for {', '.join(missing)}; have {', '.join(available) or 'none'}"
                          + (" (handover needs standing and walking)" if "handover" in missing else ""))
-    from sim import evaluate_figures, evaluate_update
-
     hashes = evaluate_update.policy_hashes(library)
     disturbances = "none" if a.no_disturbances else "small"
     try:
         if a.update:  # refused before any trial runs where the kept entries are stale
-            evaluate_update.merged(a.out / "results.json", dict.fromkeys(tasks), hashes, disturbances)
+            evaluate_update.merged(a.out / "results.json", dict.fromkeys(tasks + to_run), hashes, disturbances)
         results = evaluate(tasks, a.trials, a.workers, a.policies, () if a.no_disturbances else None,
                            a.first_seed)
+        if to_run:
+            results |= evaluate_figures.run(a.policies, a.out, a.push_trials, a.workers, a.push_seconds,
+                                            to_run)
         if a.update:
             results = evaluate_update.merged(a.out / "results.json", results, hashes, disturbances)
     except evaluate_update.UpdateRefused as e:
         raise SystemExit(f"--update: {e}") from None
     a.out.mkdir(parents=True, exist_ok=True)
     if not a.update:
-        if not a.no_figures:
-            results |= evaluate_figures.run(a.policies, a.out, a.push_trials, a.workers, a.push_seconds)
         results |= {"policies": evaluate_update.provenance(results, hashes), "disturbances": disturbances}
     sections = {k: results[k] for k in evaluate_update.SECTION_MODES if k in results}
-    table = markdown({k: r for k, r in results.items() if k not in sections and k not in evaluate_update.META},
-                     "Disturbances: none (a control run; the criterion has the small ones)."
-                     if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).")
+    trials = {k: r for k, r in results.items() if k not in sections and k not in evaluate_update.META}
+    table = markdown(trials, "Disturbances: none (a control run; the criterion has the small ones)."
+                     if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).") \
+        if trials else ""
     if sections:
         table += "\n" + evaluate_figures.markdown(sections)
     (a.out / "results.json").write_text(json.dumps(results, indent=2))

@@ -330,29 +330,42 @@ def push_survival(library, policies: Path, trials: int, workers: int, seconds: f
 
 # -- all of it -------------------------------------------------------------------------------
 def run(policies: Path, out: Path, push_trials: int = 20, workers: int = 2,
-        push_seconds: float = PUSH_SECONDS) -> dict:
-    """Every part; {"figures": {part: result}, "push_survival": result}. Files go to ``out``."""
+        push_seconds: float = PUSH_SECONDS, sections=("figures", "push_survival")) -> dict:
+    """The ``sections`` asked for: {"figures": {part: result}, "push_survival":
+    result}. Files go to ``out``."""
     from puppet.policy.library import PolicyLibrary
 
     out.mkdir(parents=True, exist_ok=True)
     library = PolicyLibrary.load(policies)
-    if importlib.util.find_spec("matplotlib") is None:
-        line = "figures skipped: matplotlib is not installed (pip install -e '.[train]')"
-        log.warning("%s", line)
-        figures = {part: {"skipped": line} for part in ("velocity", "jump_torque", "switching")}
-    else:
-        figures = {"velocity": velocity(library, policies, out),
-                   "jump_torque": jump_torque(library, policies, out),
-                   "switching": switching(library, policies, out)}
-    push = (push_survival(library, policies, push_trials, workers, push_seconds) if push_trials > 0
-            else {"skipped": "push survival skipped: --push-trials 0"})
-    return {"figures": figures, "push_survival": push}
+    results = {}
+    if "figures" in sections:
+        if importlib.util.find_spec("matplotlib") is None:
+            line = "figures skipped: matplotlib is not installed (pip install -e '.[train]')"
+            log.warning("%s", line)
+            results["figures"] = {part: {"skipped": line} for part in ("velocity", "jump_torque", "switching")}
+        else:
+            results["figures"] = {"velocity": velocity(library, policies, out),
+                                  "jump_torque": jump_torque(library, policies, out),
+                                  "switching": switching(library, policies, out)}
+    if "push_survival" in sections:
+        results["push_survival"] = (push_survival(library, policies, push_trials, workers, push_seconds)
+                                    if push_trials > 0 else {"skipped": "push survival skipped: --push-trials 0"})
+    return results
 
 
 def markdown(extra: dict) -> str:
-    """The figures and push-survival sections of results.md."""
-    lines = ["## Figures", ""]
-    for part, r in extra["figures"].items():
+    """The figures and push-survival sections of results.md (those in ``extra``)."""
+    parts = []
+    if "figures" in extra:
+        parts.append("\n".join(["## Figures", "", *_figure_lines(extra["figures"])]))
+    if "push_survival" in extra:
+        parts.append("\n".join(["## Push survival", "", *_push_lines(extra["push_survival"])]))
+    return "\n\n".join(parts) + "\n"
+
+
+def _figure_lines(figures: dict) -> list[str]:
+    lines = []
+    for part, r in figures.items():
         if "skipped" in r:
             lines.append(f"- {part}: {r['skipped']}")
         elif part == "velocity":
@@ -370,15 +383,15 @@ def markdown(extra: dict) -> str:
                          f"{' (fell)' if r['fell'] else ''}")
             lines += [f"  - t = {s['t']:.2f} s, {s['from']} -> {s['to']}: max |a_t - a_(t-1)| "
                       f"{s['max_change']:.4f}, {s['ratio']:.1f} x the median" for s in r["switches"]]
-    p = extra["push_survival"]
-    lines += ["", "## Push survival", ""]
+    return lines
+
+
+def _push_lines(p: dict) -> list[str]:
     if "skipped" in p:
-        lines.append(p["skipped"])
-    else:
-        lines += ["| trials | seconds | survived | mean seconds | large pushes (90-150 N) | survived |",
-                  "| --- | --- | --- | --- | --- | --- |",
-                  f"| {p['trials']} | {p['seconds']:.0f} | {100 * p['survival']:.1f} % | "
-                  f"{p['mean_seconds']:.1f} | {p['large_pushes']} | {p['large_pushes_survived']} |", "",
-                  "Standing under random StandCommands with every disturbance category (sim.evaluate_figures); "
-                  f"a large push counts as survived when no fall follows within {PUSH_RECOVERY_S:.0f} s."]
-    return "\n".join(lines) + "\n"
+        return [p["skipped"]]
+    return ["| trials | seconds | survived | mean seconds | large pushes (90-150 N) | survived |",
+            "| --- | --- | --- | --- | --- | --- |",
+            f"| {p['trials']} | {p['seconds']:.0f} | {100 * p['survival']:.1f} % | "
+            f"{p['mean_seconds']:.1f} | {p['large_pushes']} | {p['large_pushes_survived']} |", "",
+            "Standing under random StandCommands with every disturbance category (sim.evaluate_figures); "
+            f"a large push counts as survived when no fall follows within {PUSH_RECOVERY_S:.0f} s."]

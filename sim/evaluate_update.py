@@ -3,11 +3,11 @@
 Every entry of results.json (a task's trials, the figures, push survival) depends on the
 policy files its trials ran: each trial stands before and after whatever it tests, so every
 entry depends on standing. ``policies`` in results.json holds, per entry, the SHA-256 of each
-of those files. ``python -m sim.evaluate --only TASK --update`` re-runs TASK alone and keeps
-the other entries of the results already in ``--out``, but only where every file they were
-measured with is still the one in ``--policies``: a kept entry is then what a whole run would
-write again (trials are seeded), and otherwise the update is refused, naming the entry and
-the file that changed.
+of those files. ``python -m sim.evaluate --only TASK --update`` re-runs TASK alone (a section,
+"figures" or "push_survival", is named like a task) and keeps the other entries of the
+results already in ``--out``, but only where every file they were measured with is still the
+one in ``--policies``: a kept entry is then what a whole run would write again (trials are
+seeded), and otherwise the update is refused, naming the entry and the file that changed.
 """
 
 from __future__ import annotations
@@ -77,9 +77,8 @@ def merged(path: Path, fresh: dict, hashes: dict[str, str], disturbances: str) -
         for mode, digest in recorded[entry].items():
             if hashes.get(mode) != digest:
                 now = "missing" if mode not in hashes else "another file"
-                again = f"--only {entry}" if entry not in SECTION_MODES else "the whole evaluation"
                 raise UpdateRefused(path, entry, f"measured with a {mode} policy that is now {now}; "
-                                    f"re-run {again}")
+                                    f"re-run --only {entry}")
     out = {e: (fresh[e] if e in fresh else old[e]) for e in old if e not in META}
     out |= {e: r for e, r in fresh.items() if e not in out}
     out["policies"] = {**{e: recorded[e] for e in kept}, **provenance(fresh, hashes)}

@@ -331,3 +331,37 @@ def test_an_update_reruns_one_task_and_keeps_the_rest_only_while_their_policy_fi
         main(base + ["--update"])
     with pytest.raises(SystemExit, match="results.json: file: not found"):
         main(base[:-1] + [str(tmp_path / "elsewhere"), "--only", "jump", "--update"])
+
+
+def test_an_update_reruns_a_section_named_in_only_and_keeps_the_other(policies, tmp_path):
+    import json
+    import shutil
+
+    folder = tmp_path / "policies"
+    shutil.copytree(policies, folder)
+    out = tmp_path / "eval"
+    base = ["--policies", str(folder), "--workers", "1", "--push-trials", "1", "--push-seconds", "2",
+            "--out", str(out)]
+    main(base + ["--only", "jump", "--trials", "1"])
+    first = json.loads((out / "results.json").read_text())
+    assert {"jump", "figures", "push_survival"} <= set(first)
+    # The figures jump, so a new jump leaves them stale: refused until they are named too.
+    make_policy(folder, "episodic", "jump", seed=7, duration=2.4, scale=1.0)
+    written = (out / "results.json").read_bytes()
+    with pytest.raises(SystemExit, match="figures: measured with a episodic:jump policy that is now another "
+                                         "file; re-run --only figures"):
+        main(base + ["--only", "jump", "--trials", "1", "--update"])
+    assert (out / "results.json").read_bytes() == written
+    main(base + ["--only", "jump", "figures", "--trials", "2", "--update"])
+    second = json.loads((out / "results.json").read_text())
+    assert second["jump"]["trials"] == 2 and second["push_survival"] == first["push_survival"]
+    assert second["policies"]["figures"]["episodic:jump"] == second["policies"]["jump"]["episodic:jump"] \
+        != first["policies"]["figures"]["episodic:jump"]
+    assert second["figures"]["jump_torque"]["file"] == "jump_torque.png"
+    assert "## Figures" in (out / "results.md").read_text()
+    # Sections alone run and nothing else; a section with --no-figures is a contradiction.
+    main(base[:-1] + [str(tmp_path / "sections"), "--only", "push_survival"])
+    alone = json.loads((tmp_path / "sections" / "results.json").read_text())
+    assert set(alone) == {"push_survival", "policies", "disturbances"}
+    with pytest.raises(SystemExit):
+        main(base + ["--only", "figures", "--no-figures"])

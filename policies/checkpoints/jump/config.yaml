@@ -8,13 +8,13 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 90.0
+budget_minutes: 65.0
 save_every: 10
 curriculum_iterations: 200
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/jump
 init_actor: policies/checkpoints/jump/warmstart.pt
 critic_warmup_iterations: 10
@@ -23,3 +23,11 @@ symmetry: true
 mirror_loss_coeff: 100.0
 extra_survival: 30.0
 small_disturbance_gain: 1.3
+default_command_probability: null
+edge_command_probability: 0.0
+walk_start_probability: 0.0
+walk_start_bank: ''
+stand_start_probability: 0.5
+stand_start_bank: policies/checkpoints/walking/standing_bank.npz
+episodic_start_probability: 0.0
+episodic_start_bank: ''
