@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 80.0
+budget_minutes: 32.0
 save_every: 10
 curriculum_iterations: 1000
 command_scale_start: 0.1
@@ -26,6 +26,8 @@ small_disturbance_gain: 2.0
 default_command_probability: 0.1
 edge_command_probability: 0.3
 walk_start_probability: 0.3
-walk_start_bank: policies/checkpoints/standing/handover_bank.npz
+walk_start_bank: policies/checkpoints/standing/handover_bank_2321.npz
 stand_start_probability: 0.0
 stand_start_bank: ''
+episodic_start_probability: 0.15
+episodic_start_bank: policies/checkpoints/standing/motion_end_bank.npz
