@@ -36,6 +36,7 @@ import numpy as np
 from puppet.control.modes import episodic_mode, is_episodic
 from puppet.robot import ROBOT
 from sim.evaluate import DT, _fallen, _loop, _sweep, run_trial
+from sim.evaluate_update import SECTION_MODES
 
 log = logging.getLogger("sim.evaluate")
 FILES = {"stand": "standing.onnx", "walk": "walking.onnx"}  # episodic:<name> -> <name>.onnx
@@ -330,7 +331,7 @@ def push_survival(library, policies: Path, trials: int, workers: int, seconds: f
 
 # -- all of it -------------------------------------------------------------------------------
 def run(policies: Path, out: Path, push_trials: int = 20, workers: int = 2,
-        push_seconds: float = PUSH_SECONDS, sections=("figures", "push_survival")) -> dict:
+        push_seconds: float = PUSH_SECONDS, sections=tuple(SECTION_MODES)) -> dict:
     """The ``sections`` asked for: {"figures": {part: result}, "push_survival":
     result}. Files go to ``out``."""
     from puppet.policy.library import PolicyLibrary
