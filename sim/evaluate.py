@@ -420,7 +420,7 @@ def main(argv=None) -> None:
                      if a.no_disturbances else "Disturbances: short/small and long/small (the paper's table).") \
         if trials else ""
     if sections:
-        table += "\n" + evaluate_figures.markdown(sections)
+        table += ("\n" if table else "") + evaluate_figures.markdown(sections)
     (a.out / "results.json").write_text(json.dumps(results, indent=2))
     (a.out / "results.md").write_text(table)
     print(table)

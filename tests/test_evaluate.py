@@ -363,5 +363,6 @@ def test_an_update_reruns_a_section_named_in_only_and_keeps_the_other(policies, 
     main(base[:-1] + [str(tmp_path / "sections"), "--only", "push_survival"])
     alone = json.loads((tmp_path / "sections" / "results.json").read_text())
     assert set(alone) == {"push_survival", "policies", "disturbances"}
+    assert (tmp_path / "sections" / "results.md").read_text().startswith("## ")  # no trials table above it
     with pytest.raises(SystemExit):
         main(base + ["--only", "figures", "--no-figures"])
