@@ -23,7 +23,8 @@ chooses where the optimisation begins.
 Walking needs one thing more: on one foot the stance knee carries more than
 twice its standing load and the stance hip roll 12 N m where standing needs
 none, so its controller takes the exact statics of each reference pose on its
-support feet as feed-forward (sim/statics.py).
+support feet as feed-forward (sim/statics.py). So does the bow, whose hips carry the
+torso leaning forward (``STATICS_GAINS``).
 """
 
 from __future__ import annotations
@@ -146,12 +147,20 @@ class BalanceController:
         return target_to_action(setpoint)
 
 
+# The tasks whose controller takes the support statics as feed-forward, with its gains:
+# walking's steps, and the bow, whose hips carry the torso leaning 0.3 rad forward. Without
+# disturbances, from random phases, 19 % of 32 bows last 150 steps on the standing
+# feed-forward and 97 % on the statics; the stomp does worse on them (105 against 83 steps
+# on average) and the wave as well (all 32 either way), so they keep the standing one.
+STATICS_GAINS = {"walking": WALKING_GAINS, "bow": ControllerGains()}
+
+
 def controller_for(task_name: str) -> BalanceController:
-    """The warm-start controller of a task: walking steps on the support statics, every
-    other task balances on the standing feed-forward (walking and the episodic motions
-    start and end at the standing pose, and their supporting legs carry the same weight)."""
-    if task_name == "walking":
-        return BalanceController(None, WALKING_GAINS, SupportStatics())
+    """The warm-start controller of a task: those of ``STATICS_GAINS`` on the support
+    statics, every other task on the standing feed-forward (the episodic motions start and
+    end at the standing pose, and most keep their legs loaded as standing does)."""
+    if task_name in STATICS_GAINS:
+        return BalanceController(None, STATICS_GAINS[task_name], SupportStatics())
     return BalanceController(gravity_feedforward(make_task("standing")))
 
 

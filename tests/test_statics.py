@@ -1,4 +1,4 @@
-"""The support statics of the walking warm start, and the controller that steps on them."""
+"""The support statics of the walking and bow warm starts, and the controllers on them."""
 
 from __future__ import annotations
 
@@ -88,3 +88,24 @@ def test_the_walking_controller_steps_where_the_standing_feedforward_shuffles():
     stepping = _single_support(controller_for("walking"))
     assert shuffling < 0.25
     assert stepping > 0.5
+
+
+def _bows_kept(controller, steps: int = 150) -> float:
+    """Fraction of 8 bows from random phases (no disturbances) that no early end cuts short."""
+    env = PuppetEnv(make_task("bow"), EnvConfig(num_envs=8, seed=2, num_threads=1, disturbances=False))
+    kept = np.ones(env.num_envs, dtype=bool)
+    try:
+        env.reset(np.arange(env.num_envs))
+        for k in range(steps):
+            env.step(controller(env))
+            kept &= env.episode_length == k + 1  # a reset starts the count again
+    finally:
+        env.close()
+    return float(kept.mean())
+
+
+def test_the_bow_controller_holds_the_lean_where_the_standing_feedforward_tips():
+    # The bow leans the torso 0.3 rad forward: its hips carry more than standing's.
+    assert controller_for("bow").statics is not None
+    assert _bows_kept(controller_for("bow")) >= 7 / 8
+    assert _bows_kept(BalanceController(gravity_feedforward(make_task("standing")))) <= 4 / 8
