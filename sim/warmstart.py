@@ -150,8 +150,8 @@ class BalanceController:
 # The tasks whose controller takes the support statics as feed-forward, with its gains:
 # walking's steps, and the bow, whose hips carry the torso leaning 0.3 rad forward. Without
 # disturbances, from random phases, 19 % of 32 bows last 150 steps on the standing
-# feed-forward and 97 % on the statics; the stomp does worse on them (105 against 83 steps
-# on average) and the wave as well (all 32 either way), so they keep the standing one.
+# feed-forward and 97 % on the statics. The stomp does worse on them (83 steps on average
+# against 105) and the wave lasts either way (all 32), so they keep the standing one.
 STATICS_GAINS = {"walking": WALKING_GAINS, "bow": ControllerGains()}
 
 
