@@ -69,6 +69,7 @@ import numpy as np
 from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.disturbance import PushLog
 from puppet.control.modes import episodic_name, is_episodic
+from puppet.reliability.falls import fall_context, lean_direction
 from puppet.robot import POLICY_DT
 
 log = logging.getLogger("sim.evaluate")
@@ -90,41 +91,7 @@ class Trial:
     seconds: float
     mae: float
     velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
-    fall: dict | None = None  # the fall's context (see _fall_context)
-
-
-def _fall_context(loop, pushes: PushLog, t: float) -> dict:
-    """What ended the trial, the mode and command of the moment, and the pushes around it.
-
-    ``lean_xy``: the torso's up axis, horizontal part, in path coordinates (x forward, y left):
-    the direction of the fall. ``net_force_xy_n``: the summed force of the pushes still on, in
-    path coordinates: what the feet had to resist.
-    """
-    from puppet.control.rotations import quat_from_yaw, rotate_inverse
-    from puppet.onboard.safety import tilt
-
-    sw, state = loop.switcher, loop.state
-    recent = pushes.recent(t)
-    on = [q["force_xyz"] for q in recent if q["still_on"]]
-    lean = _lean_xy(loop)
-    force = rotate_inverse(quat_from_yaw(sw.path_frame[2]), np.sum(on, axis=0))[:2] if on else np.zeros(2)
-    command = sw.walk_command if sw.mode == "walk" else sw.stand_command
-    names = (WalkCommand if sw.mode == "walk" else StandCommand).names()
-    return {"t": round(t, 2), "mode": sw.mode,
-            "cause": "ground contact" if state.body_ground_contact else "tilt",
-            "tilt_rad": round(tilt(state.torso_quat), 3),
-            "lean_xy": [round(float(v), 3) for v in lean],
-            "command": {n: round(float(v), 3) for n, v in zip(names, command)},
-            "pushes": recent,
-            "net_force_xy_n": [round(float(v), 2) for v in force]}
-
-
-def _lean_xy(loop) -> np.ndarray:
-    """The torso's up axis, horizontal part, in path coordinates (x forward, y left)."""
-    from puppet.control.rotations import quat_from_yaw, rotate, rotate_inverse
-
-    up = rotate(loop.state.torso_quat, np.array([0.0, 0.0, 1.0]))
-    return rotate_inverse(quat_from_yaw(loop.switcher.path_frame[2]), up)[:2]
+    fall: dict | None = None  # the fall's context (see puppet.reliability.falls.fall_context)
 
 
 def _loop(policies: Path, seed: int, disturbances=None, config=None):
@@ -228,7 +195,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             vel_errors.append(float(np.linalg.norm(v_path - walk.to_array()[4:6])))
     survived = not _fallen(loop)
     completed = survived and (task in TIMED or finished)
-    fall = None if survived else _fall_context(loop, pushes, t)
+    fall = None if survived else fall_context(loop, pushes, t)
     loop.close()
     return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
                  float(np.mean(vel_errors)) if vel_errors else None, fall)
@@ -306,13 +273,6 @@ def _failures(r: dict) -> str:
     return f"{np.median(ends):.1f} ({ends[0]:.1f}-{ends[-1]:.1f})"
 
 
-def _lean_direction(lean_xy: list[float]) -> str:
-    x, y = lean_xy
-    if abs(x) >= abs(y):
-        return "forward" if x > 0 else "backward"
-    return "left" if y > 0 else "right"
-
-
 def fall_summary(task: str, r: dict) -> str | None:
     """One line on the falls of ``task``: causes, and which pushes were around them."""
     falls = [p["fall"] for p in r.get("per_seed", ()) if p.get("fall")]
@@ -327,7 +287,7 @@ def fall_summary(task: str, r: dict) -> str | None:
     slots = sorted(by_slot.items(), key=lambda kv: -len(kv[1]))
     pushed = "; ".join(f"{slot} in {len(h)}, held {np.median(h):.1f} s median" for slot, h in slots)
     none = sum(not f["pushes"] for f in falls)
-    leans = [_lean_direction(f["lean_xy"]) for f in falls if "lean_xy" in f]
+    leans = [lean_direction(f["lean_xy"]) for f in falls if "lean_xy" in f]
     lean = ", ".join(f"{d} {leans.count(d)}" for d in ("forward", "backward", "left", "right") if d in leans)
     return (f"- {task}: {len(falls)} falls ({causes['ground contact']} ground contact, {causes['tilt']} tilt"
             f"{'; leaning ' + lean if lean else ''}). "

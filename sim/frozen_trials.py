@@ -22,9 +22,10 @@ from pathlib import Path
 from puppet.control.disturbance import SMALL
 from puppet.onboard.loop import OnboardConfig
 from puppet.onboard.safety import SafetyConfig
+from puppet.reliability.falls import lean_direction, lean_xy
 from puppet.robot import POLICY_DT
 from puppet.transport.messages import PolicyMsg
-from sim.evaluate import REPO, _fallen, _lean_direction, _lean_xy, _loop
+from sim.evaluate import REPO, _fallen, _loop
 
 
 @dataclass(frozen=True)
@@ -50,7 +51,7 @@ def trial(policies: Path, seed: int, gain: float, *, stand_s: float = 3.0, hold_
             loop.tick()
             if _fallen(loop):
                 return Fall(seed, round((k + 1) * POLICY_DT, 2), was.value,
-                            _lean_direction(_lean_xy(loop)))
+                            lean_direction(lean_xy(loop)))
         return None
     finally:
         loop.close()

@@ -77,7 +77,10 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     # The generated test policies cannot balance: they fall, and each fall is followed by a
     # restart and "robot on", so the soak goes on to the end.
     assert len(falls) >= 2, "the tiny test policies are expected to fall"
-    assert all({"t_s", "policy", "safety", "activity", "pushes"} <= set(f) for f in falls)
+    assert all({"t_s", "policy", "safety", "activity", "pushes", "cause", "tilt_rad", "lean_xy"} <= set(f)
+               for f in falls)
+    # A fall is ground contact or the safety's tilt limit (0.8 rad): the tilt says which.
+    assert all(f["cause"] == "ground contact" or f["tilt_rad"] > 0.8 for f in falls)
     # The state the robot fell from: one that moves it (a fallen robot does not fall again).
     assert {f["safety"] for f in falls} <= {"startup", "active", "link_loss", "stopping", "motion_stop"}
     assert report["falls_in_motion_stop"] == sum(f["safety"] in ("stopping", "motion_stop") for f in falls)
@@ -92,7 +95,8 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     assert "fall" in report["faults_seen"]
     for f in falls:  # the last switch since the robot was last picked up, if any
         switch = f["last_switch"]
-        assert switch is None or (switch["from"] != switch["to"] and 0.0 <= switch["s_before"] <= f["t_s"])
+        assert switch is None or (switch["from"] != switch["to"] and 0.0 <= switch["s_before"] <= f["t_s"]
+                                  and 0.0 <= switch["tilt_rad"] <= np.pi and len(switch["lean_xy"]) == 2)
     handovers = [f for f in falls if f["last_switch"] and (f["last_switch"]["from"], f["last_switch"]["to"])
                  == ("walk", "stand") and f["last_switch"]["s_before"] <= 2.0]
     assert report["falls_after_walk_to_stand"] == len(handovers)

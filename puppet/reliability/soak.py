@@ -13,9 +13,11 @@ A fall is counted, left on the ground for ``FALL_PAUSE_S``, then the robot is
 "picked up": the twin is reset to the default pose and the onboard loop
 restarts in its startup state, from which the puppeteer presses "robot on".
 
-The report (JSON): falls (time, policy, safety state, activity, the pushes on
-or ended in the second before, the last policy switch before it and how long
-before; how many came after a large torso push, how many within
+The report (JSON): falls (time, policy, safety state, activity, cause, the
+torso's tilt and lean, the command, the pushes on or ended in the second
+before; the last policy switch before it, how long before, and the torso's
+tilt and lean on the tick of the switch, which tells a robot that was already
+tipping when the switch came; how many came after a large torso push, how many within
 ``HANDOVER_S`` of a walk-to-stand switch and how many in motion stop), time per
 reported policy, tracking error per policy (``puppet.show.report``), command
 clamps (ticks on which the active policy's command was outside its trained
@@ -45,6 +47,7 @@ from puppet.control.disturbance import ALL, SHORT_LARGE, SMALL, PushLog
 from puppet.onboard.safety import SafetyState
 from puppet.operator.outbox import Outbox
 from puppet.operator.status import reported_mode
+from puppet.reliability.falls import fall_context, posture
 from puppet.reliability.puppeteer import RandomPuppeteer
 from puppet.robot import POLICY_DT
 from puppet.show.player import IgnoredActions, policy_summary
@@ -196,7 +199,7 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
     per_policy: Counter[str] = Counter()
     falls: list[dict] = []
     fallen_at: float | None = None
-    last_switch: tuple[float, str, str] | None = None  # (time, from, to)
+    last_switch: dict | None = None  # time, from, to, and the posture just after the switch
     walk_to_stand = 0
     ticks = int(round(hours * 3600.0 / DT))
     wall0 = time.perf_counter()
@@ -216,8 +219,8 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             mode, safety = loop.switcher.mode, loop.safety.state
             loop.tick()
             if loop.switcher.mode != mode:
-                last_switch = (t, mode, loop.switcher.mode)
-                walk_to_stand += last_switch[1:] == ("walk", "stand")
+                last_switch = {"t": t, "from": mode, "to": loop.switcher.mode, **posture(loop)}
+                walk_to_stand += (mode, loop.switcher.mode) == ("walk", "stand")
             pushes.sample(t + DT)
             state = loop.last_state_msg
             builder.observe(t, state, out.requests)
@@ -226,12 +229,14 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
             if state.policy == FROZEN_FALL and fallen_at is None:
                 fallen_at = t
                 was = loop.switcher.mode  # the policy acting when it fell
-                around = pushes.recent(t + DT)
+                context = fall_context(loop, pushes, t + DT)
+                del context["t"], context["mode"]  # the fall's own t_s and policy
                 switch = None if last_switch is None else {
-                    "from": last_switch[1], "to": last_switch[2], "s_before": round(t - last_switch[0], 2)}
+                    "s_before": round(t - last_switch["t"], 2),
+                    **{k: v for k, v in last_switch.items() if k != "t"}}
                 falls.append({"t_s": round(t, 2), "policy": was, "safety": safety.value,
-                              "activity": puppeteer.activity, "pushes": around, "last_switch": switch})
-                large = [q for q in around if q["category"] == SHORT_LARGE.name]
+                              "activity": puppeteer.activity, **context, "last_switch": switch})
+                large = [q for q in context["pushes"] if q["category"] == SHORT_LARGE.name]
                 say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity}, {safety.value})"
                     + (f" after a {large[0]['force_n']:.0f} N torso push" if large else "")
                     + (f", {switch['s_before']:.1f} s after {switch['from']} -> {switch['to']}"
