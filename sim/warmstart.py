@@ -148,10 +148,10 @@ class BalanceController:
 
 
 # The tasks whose controller takes the support statics as feed-forward, with its gains:
-# walking's steps, and the bow, whose hips carry the torso leaning 0.3 rad forward. Without
-# disturbances, from random phases, 19 % of 32 bows last 150 steps on the standing
-# feed-forward and 97 % on the statics. The stomp does worse on them (83 steps on average
-# against 105) and the wave lasts either way (all 32), so they keep the standing one.
+# walking's steps, and the bow, whose hips carry the torso leaning 0.3 rad forward. Of 32
+# motions from random phases without disturbances, carried to their end: bow 38 % on the
+# standing feed-forward and 84 % on the statics; stomp 47 % and 50 % (early ends sooner on
+# the statics); spin 31 % and 25 %; wave 100 % on both. So the others keep the standing one.
 STATICS_GAINS = {"walking": WALKING_GAINS, "bow": ControllerGains()}
 
 
