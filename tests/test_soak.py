@@ -44,7 +44,8 @@ def short(policies):
 @pytest.fixture(scope="module")
 def falling(policies):
     """Forty simulated seconds standing on the ground, with the disturbances."""
-    return soak(40 / 3600, seed=5, policies=PolicyLibrary.load(policies))
+    lines = []
+    return soak(40 / 3600, seed=5, policies=PolicyLibrary.load(policies), progress=lines.append), lines
 
 
 def test_short_soak_accounts_for_every_tick(short):
@@ -72,7 +73,7 @@ def test_short_soak_puppeteers_everything_and_the_robot_acts(short):
 
 
 def test_falls_are_counted_and_the_robot_is_picked_up(falling):
-    report = falling
+    report, lines = falling
     falls = report["falls"]
     # The generated test policies cannot balance: they fall, and each fall is followed by a
     # restart and "robot on", so the soak goes on to the end.
@@ -100,6 +101,12 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     handovers = [f for f in falls if f["last_switch"] and (f["last_switch"]["from"], f["last_switch"]["to"])
                  == ("walk", "stand") and f["last_switch"]["s_before"] <= 2.0]
     assert report["falls_after_walk_to_stand"] == len(handovers)
+    # One progress line per fall, naming the switch before it and the tilt at that moment.
+    said = [line for line in lines if "FALL during" in line]
+    assert len(said) == len(falls)
+    for f, line in zip(falls, said):
+        switch = f["last_switch"]
+        assert switch is None or f"(torso tilt {switch['tilt_rad']:.2f} rad then)" in line
 
 
 def test_walk_to_stand_switches_are_counted(short):

@@ -239,8 +239,8 @@ def soak(hours: float, *, seed: int = 0, policies=None, mapping: str = "steamdec
                 large = [q for q in context["pushes"] if q["category"] == SHORT_LARGE.name]
                 say(f"{t / 60:8.2f} min  FALL during {was} ({puppeteer.activity}, {safety.value})"
                     + (f" after a {large[0]['force_n']:.0f} N torso push" if large else "")
-                    + (f", {switch['s_before']:.1f} s after {switch['from']} -> {switch['to']}"
-                       if switch else ""))
+                    + (f", {switch['s_before']:.2f} s after {switch['from']} -> {switch['to']}"
+                       f" (torso tilt {switch['tilt_rad']:.2f} rad then)" if switch else ""))
             elif fallen_at is not None and t - fallen_at >= FALL_PAUSE_S:
                 fallen_at = None  # pick the robot up: default pose, onboard restarted
                 twin.reset()
