@@ -1,5 +1,6 @@
 # An approximation of the paper's second puppeteering scene: the robot is shy at first,
-# then approaches a person, extends its head and is rewarded with a head scratch.
+# then approaches a person, extends its head, is rewarded with a head scratch, and thanks them
+# with a wave and a bow.
 # Format: docs/shows.md.
 format: puppet-show/1
 name: shy_robot
@@ -37,4 +38,6 @@ cues:
   - {at: 20.0, press: R4, note: "yes (R4)"}
   - {wait: 2.0}
   - {episodic: wave, note: "a thank-you wave"}
+  - {wait: 0.5}
+  - {episodic: bow, note: "and a bow"}
   - {wait: 0.5}

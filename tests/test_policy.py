@@ -260,10 +260,12 @@ def test_phase_rate_table_single_point_path_matches_the_batch():
 
 
 def test_the_committed_preliminary_policies_load_for_this_robot():
-    """policies/preliminary/ (README main command) must match the robot description: a change
+    """policies/preliminary/ (README main command) and policies/ must match the robot description: a change
     to the robot that invalidates them fails here, not in a user's show."""
-    folder = Path(__file__).resolve().parents[1] / "policies" / "preliminary"
-    library = PolicyLibrary.load(folder)
-    assert {"stand", "walk", "episodic:happy_dance", "episodic:excited", "episodic:tantrum",
-            "episodic:jump"} <= set(library.modes)
-    assert not library.refused
+    trained = {"stand", "walk", "episodic:happy_dance", "episodic:excited", "episodic:tantrum",
+               "episodic:jump", "episodic:wave", "episodic:bow"}
+    policies = Path(__file__).resolve().parents[1] / "policies"
+    for folder in (policies / "preliminary", policies):
+        library = PolicyLibrary.load(folder)
+        assert trained <= set(library.modes), folder
+        assert not library.refused, folder
