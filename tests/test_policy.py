@@ -260,8 +260,8 @@ def test_phase_rate_table_single_point_path_matches_the_batch():
 
 
 def test_the_committed_preliminary_policies_load_for_this_robot():
-    """policies/preliminary/ (README main command) and policies/ must match the robot description: a change
-    to the robot that invalidates them fails here, not in a user's show."""
+    """policies/preliminary/ (README main command) and policies/ must match the robot
+    description: a change to the robot that invalidates them fails here, not in a user's show."""
     trained = {"stand", "walk", "episodic:happy_dance", "episodic:excited", "episodic:tantrum",
                "episodic:jump", "episodic:wave", "episodic:bow"}
     policies = Path(__file__).resolve().parents[1] / "policies"
