@@ -21,7 +21,7 @@ def lean_xy(loop) -> np.ndarray:
 
 
 def lean_direction(lean: list[float] | np.ndarray) -> str:
-    """"forward", "backward", "left" or "right": the larger component of ``lean``."""
+    """The larger component of ``lean``, named: "forward", "backward", "left" or "right"."""
     x, y = lean
     if abs(x) >= abs(y):
         return "forward" if x > 0 else "backward"
@@ -29,7 +29,7 @@ def lean_direction(lean: list[float] | np.ndarray) -> str:
 
 
 def posture(loop) -> dict:
-    """How far the torso is from upright now: tilt from vertical and the lean (rad, unit)."""
+    """How far the torso is from upright now: its tilt from vertical (rad) and ``lean_xy``."""
     return {"tilt_rad": round(tilt(loop.state.torso_quat), 3),
             "lean_xy": [round(float(v), 3) for v in lean_xy(loop)]}
 
