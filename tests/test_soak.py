@@ -5,7 +5,9 @@ The one-hour soak is marked slow."""
 from __future__ import annotations
 
 import json
+import shutil
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +22,7 @@ from puppet.reliability.soak import ClampCounter, soak
 from test_policy import make_policy
 
 DT = 0.02
+TRAINED = Path(__file__).resolve().parents[1] / "policies"
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +45,16 @@ def short(policies):
 
 
 @pytest.fixture(scope="module")
-def falling(policies):
-    """Forty simulated seconds standing on the ground, with the disturbances."""
+def falling(tmp_path_factory):
+    """Forty simulated seconds on the ground, with the disturbances: the trained standing
+    policy balances, the generated walking policy cannot, so the robot falls soon after each
+    switch to walking, with that switch on record."""
+    d = tmp_path_factory.mktemp("falling_policies")
+    shutil.copy(TRAINED / "standing.onnx", d)
+    make_policy(d, "periodic", seed=2)
+    make_policy(d, "episodic", "wave", seed=3, duration=2.0)
     lines = []
-    return soak(40 / 3600, seed=5, policies=PolicyLibrary.load(policies), progress=lines.append), lines
+    return soak(40 / 3600, seed=5, policies=PolicyLibrary.load(d), progress=lines.append), lines
 
 
 def test_short_soak_accounts_for_every_tick(short):
@@ -75,9 +84,9 @@ def test_short_soak_puppeteers_everything_and_the_robot_acts(short):
 def test_falls_are_counted_and_the_robot_is_picked_up(falling):
     report, lines = falling
     falls = report["falls"]
-    # The generated test policies cannot balance: they fall, and each fall is followed by a
+    # The generated walking policy cannot balance: it falls, and each fall is followed by a
     # restart and "robot on", so the soak goes on to the end.
-    assert len(falls) >= 2, "the tiny test policies are expected to fall"
+    assert len(falls) >= 2, "the tiny test walking policy is expected to fall"
     assert all({"t_s", "policy", "safety", "activity", "pushes", "cause", "tilt_rad", "lean_xy"} <= set(f)
                for f in falls)
     # A fall is ground contact or the safety's tilt limit (0.8 rad): the tilt says which.
@@ -98,6 +107,11 @@ def test_falls_are_counted_and_the_robot_is_picked_up(falling):
         switch = f["last_switch"]
         assert switch is None or (switch["from"] != switch["to"] and 0.0 <= switch["s_before"] <= f["t_s"]
                                   and 0.0 <= switch["tilt_rad"] <= np.pi and len(switch["lean_xy"]) == 2)
+    # The posture is the one at the switch, not at the fall: upright when standing handed over.
+    into_walk = [f for f in falls if f["policy"] == "walk" and f["last_switch"]
+                 and f["last_switch"]["from"] == "stand"]
+    assert into_walk, [(f["policy"], f["last_switch"]) for f in falls]
+    assert all(f["last_switch"]["tilt_rad"] < 0.3 < f["tilt_rad"] for f in into_walk)
     handovers = [f for f in falls if f["last_switch"] and (f["last_switch"]["from"], f["last_switch"]["to"])
                  == ("walk", "stand") and f["last_switch"]["s_before"] <= 2.0]
     assert report["falls_after_walk_to_stand"] == len(handovers)
