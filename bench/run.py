@@ -126,20 +126,45 @@ def cpu_model() -> str:
     return platform.processor() or platform.machine()
 
 
+def cpu_seconds() -> dict[int, float]:
+    """{pid: CPU seconds used so far (user + system)} of every process /proc shows."""
+    tick = os.sysconf("SC_CLK_TCK")
+    out = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()  # after "pid (comm)"
+            out[int(stat.parent.name)] = (int(fields[11]) + int(fields[12])) / tick
+        except (OSError, IndexError, ValueError):
+            continue  # the process ended while being read
+    return out
+
+
+def busiest(window_s: float = 1.0, count: int = 3) -> str:
+    """The processes using the most CPU over the next ``window_s`` seconds (not over their
+    lifetime, as ps's pcpu is: a paused training run must not look busy)."""
+    before = cpu_seconds()
+    time.sleep(window_s)
+    after = cpu_seconds()
+    use = sorted(((after[p] - before[p]) / window_s * 100, p) for p in after if p in before)[::-1]
+    parts = []
+    for percent, pid in use[:count]:
+        try:
+            args = " ".join(Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
+                            .split("\0"))
+            args = " ".join(args.split())  # one line: -c scripts hold newlines
+        except OSError:
+            continue
+        parts.append(f"`{(args or str(pid))[:70]}` {percent:.0f} %")
+    return "; ".join(parts) or "unknown"
+
+
 def load_now() -> str:
-    """Load averages (1, 5, 15 min) and the busiest processes."""
+    """Load averages (1, 5, 15 min) and the busiest processes over one second."""
     try:
         avg = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     except OSError:
         avg = "unknown"
-    try:
-        ps = subprocess.run(["ps", "-eo", "pcpu,args", "--sort=-pcpu"], capture_output=True,
-                            text=True, timeout=5).stdout.splitlines()[1:4]
-        top = "; ".join(f"`{' '.join(p.split()[1:])[:70]}` {p.split()[0]} %"
-                        for p in ps if p.strip())
-    except (OSError, subprocess.SubprocessError):
-        top = "unknown"
-    return f"load average {avg}; busiest processes: {top}"
+    return f"load average {avg}; busiest processes over 1 s: {busiest()}"
 
 
 # -- report ------------------------------------------------------------------------------------
