@@ -58,7 +58,7 @@ def double_support(phase: np.ndarray, p: GaitParams) -> np.ndarray:
     return ((phase >= 0.5 - d) & (phase < 0.5)) | (phase >= 1.0 - d)
 
 
-def _min_jerk(u: np.ndarray) -> np.ndarray:
+def min_jerk(u: np.ndarray) -> np.ndarray:
     return u ** 3 * (10 - 15 * u + 6 * u ** 2)
 
 
@@ -89,7 +89,7 @@ def feet(phase: np.ndarray, v: np.ndarray, p: GaitParams, width: np.ndarray,
         lift = planted((u + 0.5 * stance) * T)  # the previous stance, now behind us
         land = planted((u - swing - 0.5 * stance) * T)  # the coming stance
         s = np.clip(u / swing, 0.0, 1.0)
-        m = _min_jerk(s)[:, None]
+        m = min_jerk(s)[:, None]
         swing_pose = (1 - m) * lift + m * land
         pose = np.where(in_stance[:, None], planted(tau_now), swing_pose)
         ankle[:, side, :2] = pose[:, :2]
