@@ -158,13 +158,26 @@ def busiest(window_s: float = 1.0, count: int = 3) -> str:
     return "; ".join(parts) or "unknown"
 
 
+def speed_probe(repeats: int = 5) -> float:
+    """ms for a fixed pure-Python workload, best of ``repeats``: how fast this machine runs
+    Python right now. Shared hosts drift (this project has seen 2x between runs an hour
+    apart with nothing else running), so two reports compare only as far as their probes do."""
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        sum(i * i for i in range(200_000))
+        best = min(best, time.perf_counter() - start)
+    return best * 1e3
+
+
 def load_now() -> str:
-    """Load averages (1, 5, 15 min) and the busiest processes over one second."""
+    """Load averages (1, 5, 15 min), the speed probe and the busiest processes over one second."""
     try:
         avg = " ".join(Path("/proc/loadavg").read_text().split()[:3])
     except OSError:
         avg = "unknown"
-    return f"load average {avg}; busiest processes over 1 s: {busiest()}"
+    return (f"load average {avg}; speed probe {speed_probe():.1f} ms; "
+            f"busiest processes over 1 s: {busiest()}")
 
 
 # -- report ------------------------------------------------------------------------------------
@@ -199,8 +212,8 @@ def report(results: list[ScriptResult], machine: dict[str, str], quick: bool) ->
         "",
         f"Written by `python bench/run.py{' --quick' if quick else ''}` on {machine['date']}. "
         "Each bench/bench_*.py ran in its own process; numbers are from that one run, on a "
-        "shared machine, so read them with the load below. Targets are the project's aims "
-        "(issue 8), not tests.",
+        "shared machine, so read them with the load and the speed probe (a fixed pure-Python "
+        "loop, lower is faster) below. Targets are the project's aims (issue 8), not tests.",
         "",
         "## Machine",
         "",
