@@ -62,6 +62,15 @@ class BoostWindow:
     extra_weight: float
 
 
+def key_curve(points: list[tuple[float, float]], ballistic: list[tuple[float, float]] = ()
+              ) -> Curve:
+    """One channel's curve through its keys [(t, value)], from 0 at t = 0 as every channel
+    starts. Raises ValueError on keys out of order or a bad ballistic interval."""
+    times = np.array([0.0] + [t for t, _ in points])
+    values = np.array([0.0] + [v for _, v in points])
+    return Curve(times, values, ballistic, GRAVITY)
+
+
 def available() -> tuple[str, ...]:
     """Motion ids with a file in sim/motions/."""
     return tuple(sorted(p.stem for p in MOTIONS_DIR.glob("*.yaml")))
@@ -100,11 +109,9 @@ class EpisodicMotion:
         duration, keys, flight, boosts = _parse(path, doc, neck_names)
         curves = {}
         for channel, points in keys.items():
-            times = np.array([0.0] + [t for t, _ in points])
-            values = np.array([0.0] + [v for _, v in points])
             ballistic = [tuple(flight)] if flight and channel == "torso.z" else []
             try:
-                curves[channel] = Curve(times, values, ballistic, GRAVITY)
+                curves[channel] = key_curve(points, ballistic)
             except ValueError as exc:
                 raise MotionFileError(f"{path}: channel {channel!r}: {exc}") from None
         _check_end(path, curves, duration)

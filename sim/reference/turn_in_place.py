@@ -33,7 +33,8 @@ from puppet.control.commands import StandCommand
 from puppet.control.rotations import euler_zyx, quat_to_matrix, rot_axis
 from sim.reference.gait import DEFAULT_GAIT, GaitSamples
 from sim.reference.pose import PoseSolver, PoseTargets
-from sim.reference.splines import GRAVITY, Curve
+from sim.reference.episodic import key_curve
+from sim.reference.splines import GRAVITY
 from sim.reference.standing import StandingReference
 from sim.reference.walk_plan import min_jerk
 
@@ -145,8 +146,7 @@ class TurnInPlace:
     def feet(self, t: np.ndarray) -> FootPlan:
         """The feet as the motion file's curves give them, and the stance weight."""
         s = self.spec
-        curves = {name: Curve(np.array([0.0] + [k for k, _ in pts]), np.array([0.0] + [v for _, v in pts]))
-                  for name, pts in self.foot_keys().items()}
+        curves = {name: key_curve(points) for name, points in self.foot_keys().items()}
         n = t.shape[0]
         yaw = np.stack([curves[f"{f}.yaw"](t) for f in ("left_foot", "right_foot")], -1)
         lift = np.stack([curves[f"{f}.z"](t) for f in ("left_foot", "right_foot")], -1)
