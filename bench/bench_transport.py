@@ -7,6 +7,12 @@ latency the onboard side measured (arrival minus the sender's timestamp;
 both processes share the machine's clock), plus the operator-side cost of
 one ``put`` (stamp, encode, sign, publish).
 
+It also times ``encode`` alone, right after a 5 ms sleep (as each paced command is)
+and back to back. On the shared host the first Python call after an idle spell is
+several times slower than the same call repeated (its caches have gone to other
+work); that cold cost, paid by the sender and again by the receiver, is most of the
+latency here, not the wire.
+
     python bench/bench_transport.py --count 2000 --rate 200
 """
 
@@ -23,6 +29,9 @@ import numpy as np
 
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, open_session
+from puppet.transport.codec import encode
+
+COMMAND = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, yaw_rate=0.2))
 
 
 def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
@@ -44,12 +53,11 @@ def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
         time.sleep(0.01)
     time.sleep(0.2)
 
-    msg = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, yaw_rate=0.2))
     put_cost = []
     period, next_t = 1.0 / args.rate, time.monotonic()
     for _ in range(args.count):
         t0 = time.perf_counter()
-        link.put(msg)
+        link.put(COMMAND)
         put_cost.append(time.perf_counter() - t0)
         next_t += period
         time.sleep(max(0.0, next_t - time.monotonic()))
@@ -59,6 +67,18 @@ def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     summary = json.loads(out.strip().splitlines()[-1])
     link.close(session=True)
     return summary, np.array(put_cost)
+
+
+def encode_cost(count: int, idle_s: float) -> np.ndarray:
+    """Seconds per ``encode`` of a policy command, each after ``idle_s`` of sleep (0: back to back)."""
+    secret, cost = b"bench-transport-secret-0000", []
+    for _ in range(count):
+        if idle_s:
+            time.sleep(idle_s)
+        t0 = time.perf_counter()
+        encode(COMMAND, secret)
+        cost.append(time.perf_counter() - t0)
+    return np.array(cost)
 
 
 def measure(quick: bool = False) -> list:
@@ -72,7 +92,12 @@ def measure(quick: bool = False) -> list:
     return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", note=note),
             Metric("command latency p99 operator -> onboard", lat["p99"], "ms", target=1.0),
             Metric("command latency max operator -> onboard", lat["max"], "ms"),
-            Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us")]
+            Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us"),
+            Metric("command encode cost p50 after a 5 ms idle",
+                   float(np.median(encode_cost(200, 0.005))) * 1e6, "us",
+                   baseline=float(np.median(encode_cost(200, 0.0))) * 1e6,
+                   baseline_name="back to back",
+                   note="the cold cost of an idle spell, paid on both sides")]
 
 
 def main() -> None:
@@ -91,6 +116,9 @@ def main() -> None:
           f"p99 {lat.get('p99', float('nan')):.3f} ms, max {lat.get('max', float('nan')):.3f} ms")
     print(f"operator put() cost: p50 {np.percentile(cost, 50):.1f} us, "
           f"p99 {np.percentile(cost, 99):.1f} us")
+    cold, warm = (float(np.median(encode_cost(200, idle))) * 1e6 for idle in (0.005, 0.0))
+    print(f"encode cost p50: {cold:.1f} us after a 5 ms idle, {warm:.1f} us back to back "
+          f"({cold / warm:.1f}x)")
 
 
 if __name__ == "__main__":
