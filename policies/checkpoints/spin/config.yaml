@@ -8,13 +8,13 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 60.0
+budget_minutes: 33.0
 save_every: 10
 curriculum_iterations: 100
 command_scale_start: 0.1
 command_scale_step: 0.02
 seed: 0
-num_threads: 1
+num_threads: 2
 checkpoint_dir: policies/checkpoints/spin
 init_actor: policies/checkpoints/spin/warmstart.pt
 critic_warmup_iterations: 10
