@@ -32,20 +32,20 @@ from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, op
 from puppet.transport.codec import encode
 
 COMMAND = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, yaw_rate=0.2))
+SECRET = "bench-transport-secret-0000"
 
 
 def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     """Send ``args.count`` commands at ``args.rate`` Hz to an echo process on ``args.port``;
     return the echo's summary and the operator-side put() costs (s)."""
-    secret = "bench-transport-secret-0000"
     endpoint = f"tcp/127.0.0.1:{args.port}"
-    env = {**os.environ, "PUPPET_SECRET": secret}
+    env = {**os.environ, "PUPPET_SECRET": SECRET}
     echo = subprocess.Popen([sys.executable, "-m", "puppet.transport.echo", "--robot", "bench",
                              "--listen", endpoint, "--duration", "600"],
                             stdout=subprocess.PIPE, text=True, env=env)
     assert json.loads(echo.stdout.readline())["ready"]
     link = Link(open_session(SessionConfig.operator(endpoint)), KeySpace("bench"), "operator",
-                secret.encode(), Inbox())
+                SECRET.encode(), Inbox())
     deadline = time.monotonic() + 10
     while not link.presence.is_present("onboard"):
         if time.monotonic() > deadline:
@@ -69,16 +69,16 @@ def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     return summary, np.array(put_cost)
 
 
-def encode_cost(count: int, idle_s: float) -> np.ndarray:
-    """Seconds per ``encode`` of a policy command, each after ``idle_s`` of sleep (0: back to back)."""
-    secret, cost = b"bench-transport-secret-0000", []
+def encode_cost_us(idle_s: float, count: int = 200) -> float:
+    """Median us per ``encode`` of a policy command, each after ``idle_s`` of sleep (0: back to back)."""
+    secret, cost = SECRET.encode(), []
     for _ in range(count):
         if idle_s:
             time.sleep(idle_s)
         t0 = time.perf_counter()
         encode(COMMAND, secret)
         cost.append(time.perf_counter() - t0)
-    return np.array(cost)
+    return float(np.median(cost)) * 1e6
 
 
 def measure(quick: bool = False) -> list:
@@ -93,10 +93,8 @@ def measure(quick: bool = False) -> list:
             Metric("command latency p99 operator -> onboard", lat["p99"], "ms", target=1.0),
             Metric("command latency max operator -> onboard", lat["max"], "ms"),
             Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us"),
-            Metric("command encode cost p50 after a 5 ms idle",
-                   float(np.median(encode_cost(200, 0.005))) * 1e6, "us",
-                   baseline=float(np.median(encode_cost(200, 0.0))) * 1e6,
-                   baseline_name="back to back",
+            Metric("command encode cost p50 after a 5 ms idle", encode_cost_us(0.005), "us",
+                   baseline=encode_cost_us(0.0), baseline_name="back to back",
                    note="the cold cost of an idle spell, paid on both sides")]
 
 
@@ -116,7 +114,7 @@ def main() -> None:
           f"p99 {lat.get('p99', float('nan')):.3f} ms, max {lat.get('max', float('nan')):.3f} ms")
     print(f"operator put() cost: p50 {np.percentile(cost, 50):.1f} us, "
           f"p99 {np.percentile(cost, 99):.1f} us")
-    cold, warm = (float(np.median(encode_cost(200, idle))) * 1e6 for idle in (0.005, 0.0))
+    cold, warm = encode_cost_us(0.005), encode_cost_us(0.0)
     print(f"encode cost p50: {cold:.1f} us after a 5 ms idle, {warm:.1f} us back to back "
           f"({cold / warm:.1f}x)")
 
