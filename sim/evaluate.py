@@ -69,6 +69,7 @@ import numpy as np
 from puppet.control.commands import StandCommand, WalkCommand, sweep, sweep_step
 from puppet.control.disturbance import PushLog
 from puppet.control.modes import episodic_name, is_episodic
+from puppet.control.rotations import wrap_angle, yaw_of
 from puppet.reliability.falls import fall_context, lean_direction
 from puppet.robot import POLICY_DT
 
@@ -78,6 +79,10 @@ PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance
              "tantrum": 0.032}
 TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95, "handover": 0.99}  # episodic: 0.95
 TIMED = {"standing": 60.0, "walking": 21.0, "handover": 60.0}  # trials of a fixed length (s)
+# An episodic motion completes only if the torso faces where the motion ends, within this: the
+# joint error cannot see the heading, and a spin stepped on the spot without turning tracks its
+# joints as well as one that turns (docs/training.md, Session 47).
+HEADING_TOLERANCE = 0.5  # rad, at the motion's last tick
 DT = POLICY_DT
 MAE_EVERY = 5  # ticks between tracking-error samples (the standing reference costs ~10 ms per call)
 
@@ -92,6 +97,7 @@ class Trial:
     mae: float
     velocity_error: float | None = None  # walking: mean |commanded - measured| path velocity (m/s)
     fall: dict | None = None  # the fall's context (see puppet.reliability.falls.fall_context)
+    heading_error: float | None = None  # episodic: torso heading - the motion's end heading (rad)
 
 
 def _loop(policies: Path, seed: int, disturbances=None, config=None):
@@ -143,6 +149,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
     stand_target, walk_target = stand.to_array(), walk.to_array()
     lead_in = 0.0 if task in ("standing", "handover") else (1.0 if lead_in is None else lead_in)
     duration = None  # episodic: set when the motion has ended
+    heading_error, motion_frame = None, None  # episodic: at the motion's last tick, in its start frame
     if task in TIMED:
         duration = seconds if seconds is not None else TIMED[task]
     started = finished = False
@@ -180,8 +187,11 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
         sw = loop.switcher
         if task not in TIMED:
             started = started or is_episodic(sw.mode)
+            if is_episodic(sw.mode):
+                motion_frame, motion_yaw = sw.path_frame.copy(), float(yaw_of(twin.data.qpos[3:7]))
             if started and sw.mode == "stand" and not finished:
                 finished, duration = True, t + 1.0
+                heading_error = end_heading_error(task, motion_frame, motion_yaw)
             if t > 30.0:  # never started or never ended
                 break
         if _fallen(loop):
@@ -194,11 +204,24 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             v_path = rotate_inverse(quat_from_yaw(sw.path_frame[2]), twin.data.qvel[:3])[:2]
             vel_errors.append(float(np.linalg.norm(v_path - walk.to_array()[4:6])))
     survived = not _fallen(loop)
-    completed = survived and (task in TIMED or finished)
+    completed = survived and (task in TIMED or (finished and abs(heading_error) <= HEADING_TOLERANCE))
     fall = None if survived else fall_context(loop, pushes, t)
     loop.close()
     return Trial(task, seed, survived, completed, t, float(np.mean(errors)) if errors else float("nan"),
-                 float(np.mean(vel_errors)) if vel_errors else None, fall)
+                 float(np.mean(vel_errors)) if vel_errors else None, fall, heading_error)
+
+
+@functools.lru_cache(maxsize=None)
+def _motion(task: str):
+    from sim.reference.episodic import EpisodicMotion
+
+    return EpisodicMotion.load(task)
+
+
+def end_heading_error(task: str, frame: np.ndarray, torso_yaw: float) -> float:
+    """Torso heading minus the heading motion ``task`` ends at from start frame ``frame`` (rad)."""
+    end = _motion(task).evaluate(frame[None], np.ones(1)).torso_quat[0]
+    return float(wrap_angle(torso_yaw - yaw_of(end)))
 
 
 def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
@@ -208,13 +231,12 @@ def _sweep(current: np.ndarray, target: np.ndarray, ctype) -> np.ndarray:
 
 def _reference(task: str):
     """A function switcher -> reference joint positions (J,) for the active mode, or None."""
-    from sim.reference.episodic import EpisodicMotion
     from sim.reference.standing import StandingReference
     from sim.reference.walking import WalkingReference
 
     standing = StandingReference()
     walking = WalkingReference() if task in ("walking", "handover") else None
-    motion = EpisodicMotion.load(task) if task not in TIMED else None
+    motion = _motion(task) if task not in TIMED else None
 
     # The standing pose is a function of the command alone (the path frame places the torso,
     # not the joints), and a command is held for seconds once its sweep ends: solve it once
@@ -258,6 +280,7 @@ def evaluate(tasks: list[str], trials: int, workers: int, policies: Path, distur
             "mean_seconds": float(np.mean([r.seconds for r in runs])), "wall_s": round(time.time() - start, 1),
             # Each seed's outcome, so that a failed trial can be rerun alone: run_trial(task, seed).
             "per_seed": [{"seed": r.seed, "completed": r.completed, "seconds": round(r.seconds, 2),
+                          **({"heading_error": round(r.heading_error, 3)} if r.heading_error is not None else {}),
                           **({"fall": r.fall} if r.fall else {})} for r in runs],
         }
         log.info("%s: %d trials, completed %.1f %% (target %.0f %%), MAE %.3f rad, %.0f s wall",
@@ -295,6 +318,16 @@ def fall_summary(task: str, r: dict) -> str | None:
             f"Falls with no push around them: {none}.")
 
 
+def heading_summary(task: str, r: dict) -> str | None:
+    """One line on where an episodic motion's torso faced at its end, against the motion's heading."""
+    errors = [abs(p["heading_error"]) for p in r.get("per_seed", ()) if "heading_error" in p]
+    if not errors:
+        return None
+    off = sum(e > HEADING_TOLERANCE for e in errors)
+    return (f"- {task}: {len(errors)} motions ended, heading error at the end {np.median(errors):.2f} rad "
+            f"median, {max(errors):.2f} max; {off} more than {HEADING_TOLERANCE} rad off (not completed).")
+
+
 def markdown(results: dict, note: str = "") -> str:
     lines = ["| policy | trials | completed | target | MAE [rad] | paper MAE [rad] | velocity error [m/s] "
              "| failed trials end at [s], median (range) |",
@@ -310,6 +343,9 @@ def markdown(results: dict, note: str = "") -> str:
     falls = [line for task, r in results.items() if (line := fall_summary(task, r))]
     if falls:
         lines += ["", "Falls (per_seed in results.json has each one's command and pushes):", *falls]
+    headings = [line for task, r in results.items() if (line := heading_summary(task, r))]
+    if headings:
+        lines += ["", "Heading at the motion's end (the torso's against the motion's):", *headings]
     return "\n".join(lines) + ("\n\n" + note if note else "") + "\n"
 
 

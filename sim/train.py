@@ -121,6 +121,10 @@ class TrainConfig:
     # its own unless the flag is given again.
     episodic_start_probability: float = 0.0
     episodic_start_bank: str = ""
+    # Episodic motions: end an episode when the torso's heading is this far from the motion's
+    # (sim.envs.env.EnvConfig.max_heading_error; 0: never). A resumed run keeps its own unless
+    # the flag is given again.
+    max_heading_error: float = 0.0
 
     def run_dir(self) -> Path:
         return Path(self.checkpoint_dir) if self.checkpoint_dir else REPO / "runs" / self.task
@@ -135,7 +139,8 @@ INHERITED = {"curriculum_iterations": None, "symmetry": False, "extra_survival":
              "small_disturbance_gain": 1.0, "default_command_probability": None,
              "edge_command_probability": 0.0, "walk_start_probability": 0.0,
              "walk_start_bank": "", "stand_start_probability": 0.0, "stand_start_bank": "",
-             "episodic_start_probability": 0.0, "episodic_start_bank": ""}
+             "episodic_start_probability": 0.0, "episodic_start_bank": "",
+             "max_heading_error": 0.0}
 # Starts from another policy's states, by the mode handed over from: the task attribute that
 # holds the bank, what the starts are from, the refusal for a task without them and what
 # the bank is recorded with.
@@ -236,7 +241,8 @@ class Trainer:
         self._set_task_draws(task)  # before the environment draws its first commands and starts
         self.env = PuppetEnv(task, EnvConfig(num_envs=cfg.num_envs, seed=cfg.seed,
                                              num_threads=cfg.num_threads,
-                                             extra_survival=cfg.extra_survival))
+                                             extra_survival=cfg.extra_survival,
+                                             max_heading_error=cfg.max_heading_error))
         self.vec = RslEnv(self.env)
         if self.env.layout.kind in SYMMETRIC_KINDS:
             self.vec.mirror = MirrorMaps.for_env(self.env)  # read by sim.symmetry.augment
@@ -304,6 +310,7 @@ class Trainer:
             if key in saved:
                 setattr(self.cfg, key, saved[key])
         self.env.cfg.extra_survival = self.cfg.extra_survival
+        self.env.cfg.max_heading_error = self.cfg.max_heading_error
         self._set_task_draws(self.env.task)
         self._set_symmetry()
         if not reset_critic:
@@ -662,6 +669,9 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
     p.add_argument("--episodic-start-bank", default=None, metavar="FILE",
                    help="standing: the handover bank those starts come from, recorded with the episodic "
                         "policies (python -m sim.handover_bank); '' for none (resumed runs: the run's own)")
+    p.add_argument("--max-heading-error", type=float, default=None, metavar="RAD",
+                   help="episodic motions: end an episode when the torso's heading is this far from the "
+                        f"motion's (fresh runs: {d.max_heading_error}, never; resumed runs: the run's own)")
     a = p.parse_args(argv)
     if a.action_std is not None and not a.action_std > 0.0:
         p.error(f"--action-std must be positive, got {a.action_std}")
@@ -683,6 +693,8 @@ def parse_args(argv=None) -> tuple[TrainConfig, dict]:
         value = getattr(a, f"{mode}_start_probability")
         if not 0.0 <= value <= 1.0:
             p.error(f"--{mode}-start-probability must be between 0 and 1, got {value}")
+    if not 0.0 <= a.max_heading_error <= np.pi:
+        p.error(f"--max-heading-error must be between 0 (never) and pi, got {a.max_heading_error}")
     del a.fresh, a.reset_critic, a.action_std
     cfg = TrainConfig(**{**vars(a), "hidden": tuple(a.hidden)})
     return cfg, flags

@@ -290,6 +290,42 @@ def test_deviation_termination_measures_tilt_and_ignores_heading():
     lenient.close()
 
 
+def test_heading_termination_ends_episodic_episodes_turned_away_from_the_motion():
+    from puppet.control.rotations import quat_from_yaw, quat_mul
+    from sim.envs.tasks import make_task
+
+    def deviated(task: str, limit: float) -> float:
+        env = PuppetEnv(make_task(task), EnvConfig(num_envs=4, seed=2, randomize=False, disturbances=False,
+                                                   init_joint_noise=0.0, max_heading_error=limit))
+        ph = env.physics
+        qpos, qvel = ph.qpos.copy(), ph.qvel.copy()
+        qpos[:, 3:7] = quat_mul(quat_from_yaw(np.full(4, 0.4)), qpos[:, 3:7])  # the whole robot turned
+        ph.set_state(np.arange(4), qpos, qvel)
+        out = env.step(env.action_prev1.copy())[4]["deviated"]
+        env.close()
+        return out
+
+    assert deviated("spin", 0.3) == 1.0  # 0.4 rad off the motion's heading
+    assert deviated("spin", 0.6) == 0.0
+    assert deviated("spin", 0.0) == 0.0  # 0: never
+    # Standing's path frame follows the torso's heading (clamped to 0.6 rad): no heading to keep.
+    assert deviated("standing", 0.3) == 0.0
+
+
+def test_the_heading_limit_reaches_the_environment_and_is_kept_on_resume(tmp_path):
+    from sim.train import Trainer, parse_args
+
+    base = ["spin", "--num-envs", "4", "--steps-per-env", "4", "--hidden", "16", "--checkpoint-dir", str(tmp_path)]
+    first = Trainer(parse_args(base + ["--iterations", "1", "--max-heading-error", "0.5"])[0])
+    assert first.env.cfg.max_heading_error == 0.5
+    first.train()
+    cfg, flags = parse_args(base + ["--iterations", "2"])  # resumed without the flag: the run's own
+    resumed = Trainer(cfg)
+    assert resumed.load(inherit=flags["inherit"]) and resumed.env.cfg.max_heading_error == 0.5
+    with pytest.raises(SystemExit):
+        parse_args(base + ["--max-heading-error", "-0.1"])
+
+
 def test_the_small_disturbance_gain_scales_only_the_small_pushes_and_is_kept_on_resume(tmp_path):
     from sim.train import Trainer, parse_args
 

@@ -26,7 +26,7 @@ from puppet.control.disturbance import ALL, DisturbanceProcess
 from puppet.control.lowlevel import LowLevelController, action_to_target, target_to_action
 from puppet.control.noise import StateNoise
 from puppet.control.observation import ObservationLayout, build_observation
-from puppet.control.rotations import rotate, rotate_inverse, yaw_of
+from puppet.control.rotations import rotate, rotate_inverse, wrap_angle, yaw_of
 from puppet.model import load_model
 from puppet.robot import POLICY_DT, POLICY_RATE_HZ, ROBOT, SUBSTEPS
 from sim.envs.physics import BatchPhysics
@@ -57,6 +57,11 @@ class EnvConfig:
     # clamp (0.6 rad), which is no fall, and a full orientation error then ended episodes
     # at a tilt of 0.45 rad.
     max_tilt_error: float = 0.8  # rad
+    # Episodic motions: the heading error (torso against reference) that ends an episode; 0: none.
+    # An episodic path frame stays the start frame, so the authored heading is what to face. A
+    # spin trained without it stepped on the spot: the turn's orientation reward (exp(-20 e^2))
+    # gives no gradient once the torso lags by 0.5 rad, and the joints track as well unturned.
+    max_heading_error: float = 0.0  # rad
     init_joint_noise: float = 0.03  # rad, on reference state initialisation
     action_clip: float = 4.0
     # Added to the paper's survival weight (20) while the policy is young: with the neck
@@ -234,6 +239,8 @@ class PuppetEnv:
         if cfg.terminate_on_deviation:
             deviated = ((np.abs(pos[:, 2] - ref.torso_pos[:, 2]) > cfg.max_torso_height_error)
                         | (tilt_between(quat, ref.torso_quat) > cfg.max_tilt_error))
+            if cfg.max_heading_error > 0.0 and self.task.kind == "episodic":
+                deviated |= np.abs(wrap_angle(yaw_of(quat) - yaw_of(ref.torso_quat))) > cfg.max_heading_error
         terminated = fell | deviated | ~np.isfinite(ph.state).all(axis=1)
         timeout = (self.episode_length >= self.max_episode_length) & ~terminated
         done = terminated | timeout

@@ -65,12 +65,13 @@ class PoseSolver:
             foot_R[:, side] = R
         return foot_R
 
-    def solve(self, t: PoseTargets) -> np.ndarray:
-        """(N, J) joint angles, clipped to the joint ranges."""
+    def solve(self, t: PoseTargets, neck: np.ndarray | None = None) -> np.ndarray:
+        """(N, J) joint angles, clipped to the joint ranges. ``neck``: neck joint angles to keep,
+        (K,) or (N, K) in neck-column order, instead of solving them for the head target."""
         n = t.torso_pos.shape[0]
         q = np.zeros((n, self.kin.robot.num_joints))
-        q[:, self.kin.neck_columns] = self.kin.neck_ik(t.torso_pos, t.torso_R, t.head_z, t.head_R,
-                                                       self.reach_softness)
+        q[:, self.kin.neck_columns] = (self.kin.neck_ik(t.torso_pos, t.torso_R, t.head_z, t.head_R,
+                                                        self.reach_softness) if neck is None else neck)
         self.legs(t, q)
         return np.clip(q, self.lower, self.upper)
 
@@ -79,30 +80,32 @@ class PoseSolver:
         return self.kin.com(t.torso_pos, t.torso_R, q)
 
     def balance(self, t: PoseTargets, com_xy: np.ndarray, iterations: int = 3,
-                tol: float = 1e-4) -> tuple[np.ndarray, np.ndarray]:
+                tol: float = 1e-4, neck: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Shift ``t.torso_pos`` in x, y (in place) so the CoM lies over ``com_xy`` (N, 2).
 
         Returns the joint angles (N, J) and the remaining horizontal CoM error (N, 2), m.
         The torso moves the CoM a little less than itself (the feet stay put), so each
         step divides the error by that sensitivity, measured once on the first pose seen.
+        ``neck``: as for ``solve``.
         """
-        q = self.solve(t)
+        q = self.solve(t, neck)
         err = com_xy - self.com(t, q)[:, :2]
         for _ in range(iterations):
             if np.all(np.abs(err) < tol):
                 break
             if self._gain is None:
-                self._gain = self._sensitivity(t)
+                self._gain = self._sensitivity(t, neck)
             t.torso_pos[:, :2] += err / self._gain
-            q = self.solve(t)
+            q = self.solve(t, neck)
             err = com_xy - self.com(t, q)[:, :2]
         return q, err
 
-    def _sensitivity(self, t: PoseTargets, step: float = 0.01) -> float:
+    def _sensitivity(self, t: PoseTargets, neck: np.ndarray | None, step: float = 0.01) -> float:
         """d(CoM x) / d(torso x) at the first pose of the batch (about the upper-body share)."""
         first = (np.array(getattr(t, f)[:1]) for f in PoseTargets.__dataclass_fields__)
         probe = PoseTargets(*first)
-        c0 = self.com(probe, self.solve(probe))[0, 0]
+        neck = None if neck is None else np.atleast_2d(neck)[:1]  # (K,) or (N, K): the first pose's
+        c0 = self.com(probe, self.solve(probe, neck))[0, 0]
         probe.torso_pos[:, 0] += step
-        c1 = self.com(probe, self.solve(probe))[0, 0]
+        c1 = self.com(probe, self.solve(probe, neck))[0, 0]
         return float((c1 - c0) / step)

@@ -225,27 +225,7 @@ class TurnInPlace:
     def pose(self, targets: PoseTargets, com: np.ndarray, iterations: int = 6) -> np.ndarray:
         """Shift the torso (in place) so the pose's CoM lies over ``com``; the neck stays at
         the standing pose's, as the motion file leaves it. Returns the joint angles."""
-        q = np.tile(self.q0, (targets.torso_pos.shape[0], 1))
-        gain = None
-        for _ in range(iterations):
-            self.solver.legs(targets, q)
-            err = com - self.kin.com(targets.torso_pos, targets.torso_R, q)[:, :2]
-            if gain is None:
-                gain = self._gain(targets, q)
-            targets.torso_pos[:, :2] += err / gain
-        self.solver.legs(targets, q)
-        return q
-
-    def _gain(self, targets: PoseTargets, q: np.ndarray, step: float = 0.01) -> float:
-        """d(CoM x) / d(torso x) at the first pose: the upper body's share of the mass."""
-        probe = PoseTargets(*(np.array(getattr(targets, k)[:1])
-                              for k in PoseTargets.__dataclass_fields__))
-        q1 = q[:1].copy()
-        self.solver.legs(probe, q1)
-        c0 = self.kin.com(probe.torso_pos, probe.torso_R, q1)[0, 0]
-        probe.torso_pos[:, 0] += step
-        self.solver.legs(probe, q1)
-        return float((self.kin.com(probe.torso_pos, probe.torso_R, q1)[0, 0] - c0) / step)
+        return self.solver.balance(targets, com, iterations, tol=0.0, neck=self.q0[self.kin.neck_columns])[0]
 
     # -- keys --------------------------------------------------------------------------------
     def plan(self) -> dict:
