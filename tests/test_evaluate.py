@@ -366,3 +366,25 @@ def test_an_update_reruns_a_section_named_in_only_and_keeps_the_other(policies, 
     assert (tmp_path / "sections" / "results.md").read_text().startswith("## ")  # no trials table above it
     with pytest.raises(SystemExit):
         main(base + ["--only", "figures", "--no-figures"])
+
+
+def test_an_episodic_motion_ends_facing_its_own_end_heading():
+    from sim.evaluate import HEADING_TOLERANCE, end_heading_error
+
+    frame = np.array([0.2, -0.1, 0.3])
+    # The spin ends turned by pi from its start frame; the bow where it started.
+    assert end_heading_error("spin", frame, 0.3 + np.pi) == pytest.approx(0.0, abs=1e-6)
+    assert abs(end_heading_error("spin", frame, 0.3)) == pytest.approx(np.pi, abs=1e-6)  # never turned
+    assert end_heading_error("bow", frame, 0.5) == pytest.approx(0.2, abs=1e-6)
+    assert HEADING_TOLERANCE < np.pi / 2
+
+
+def test_results_table_sums_up_the_heading_at_the_motions_end():
+    seeds = [{"seed": 0, "completed": True, "seconds": 6.0, "heading_error": 0.1},
+             {"seed": 1, "completed": False, "seconds": 6.0, "heading_error": -2.9},
+             {"seed": 2, "completed": True, "seconds": 6.0, "heading_error": -0.3},
+             {"seed": 3, "completed": False, "seconds": 2.0}]  # fell before the end
+    table = markdown({"spin": {"trials": 4, "completed": 0.5, "target": 0.95, "mae_rad": 0.05,
+                               "paper_mae_rad": None, "mean_velocity_error": None, "per_seed": seeds}})
+    assert ("- spin: 3 motions ended, heading error at the end 0.30 rad median, 2.90 max; "
+            "1 more than 0.5 rad off (not completed).") in table
