@@ -23,20 +23,25 @@ def mac(secret: bytes, text: str) -> str:
     return hmac.new(secret, text.encode("utf-8"), hashlib.sha256).hexdigest()
 
 
-def encode(msg: Message, secret: bytes) -> bytes:
-    """The signed payload of ``msg``. Raises ValueError on a non-finite number."""
-    text = json.dumps(msg.to_dict(), separators=(",", ":"), allow_nan=False)
-    return json.dumps({"msg": text, "mac": mac(secret, text)},
-                      separators=(",", ":")).encode("utf-8")
-
-
 def _no_constants(name: str) -> Any:
     raise Rejected("non_finite", f"{name} is not a JSON number")
 
 
+# Built once: json.dumps / json.loads with any non-default option build a new encoder or
+# decoder per call, a cost every command paid twice on each side.
+_ENCODER = json.JSONEncoder(separators=(",", ":"), allow_nan=False)
+_DECODER = json.JSONDecoder(parse_constant=_no_constants)
+
+
+def encode(msg: Message, secret: bytes) -> bytes:
+    """The signed payload of ``msg``. Raises ValueError on a non-finite number."""
+    text = _ENCODER.encode(msg.to_dict())
+    return _ENCODER.encode({"msg": text, "mac": mac(secret, text)}).encode("utf-8")
+
+
 def _loads(text: str) -> Any:
     try:
-        return json.loads(text, parse_constant=_no_constants)
+        return _DECODER.decode(text)
     except ValueError as e:  # JSONDecodeError is a ValueError
         raise Rejected("not_json", str(e)) from None
     except RecursionError:  # nesting deeper than the parser's recursion limit

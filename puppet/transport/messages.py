@@ -13,6 +13,8 @@ per-joint telemetry arrays follow the joint order of ``puppet.robot.ROBOT``.
 
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
@@ -301,6 +303,12 @@ MESSAGE_TYPES: dict[str, type[Message]] = {
 }
 
 
+@functools.cache
+def _known_fields(cls: type[Message]) -> frozenset[str]:
+    """Every top-level field a message of ``cls`` may carry."""
+    return frozenset(HEADER_FIELDS) | {f.name for f in fields(cls)} - {"flags"}
+
+
 def from_dict(d: Any) -> Message:
     """Validate a decoded JSON object and build its message. Raises ``Rejected``."""
     if not isinstance(d, dict):
@@ -318,8 +326,7 @@ def from_dict(d: Any) -> Message:
     except ValueError as e:
         raise Rejected("bad_field", str(e)) from None
     header = {"robot": robot, "sender": sender, "seq": v.integer(d, "seq"), "t": v.number(d, "t")}
-    known = set(HEADER_FIELDS) | {f.name for f in fields(cls)} - {"flags"}
-    extra = set(d) - known
+    extra = set(d) - _known_fields(cls)
     if extra:
         raise Rejected("bad_field", f"unknown fields {sorted(extra)} for type {msg_type!r}")
     flags: list[str] = []
