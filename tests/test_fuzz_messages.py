@@ -326,7 +326,13 @@ def test_every_payload_over_zenoh_is_delivered_or_counted(link, items, data):
         time.sleep(0.005)
     assert delta == len(items)
     assert drops.get("internal_error", 0) == drops.get("handler_error", 0) == 0
-    got = inbox.drain()
-    for msg in sent_valid:
-        assert any(g == msg for g in got), f"valid {msg.TYPE} message not delivered"
+    # The receiver counts a message before its handler runs: wait for the inbox as well.
+    got: list = []
+    while True:
+        got += inbox.drain()
+        undelivered = [m for m in sent_valid if not any(g == m for g in got)]
+        if not undelivered or time.monotonic() > deadline:
+            break
+        time.sleep(0.005)
+    assert not undelivered, f"valid {undelivered[0].TYPE} message not delivered"
 
