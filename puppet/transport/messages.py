@@ -14,7 +14,6 @@ per-joint telemetry arrays follow the joint order of ``puppet.robot.ROBOT``.
 from __future__ import annotations
 
 import functools
-
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
