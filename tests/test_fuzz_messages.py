@@ -22,6 +22,7 @@ from dataclasses import replace
 import pytest
 from hypothesis import example, given
 from hypothesis import strategies as st
+from support import wait_for
 from test_fuzz_common import (DEEP, FUZZ, FUZZ_FEW, HUGE_INT, deep_list, finite_json, json_values,
                               mutations, names)
 
@@ -328,11 +329,12 @@ def test_every_payload_over_zenoh_is_delivered_or_counted(link, items, data):
     assert drops.get("internal_error", 0) == drops.get("handler_error", 0) == 0
     # The receiver counts a message before its handler runs: wait for the inbox as well.
     got: list = []
-    while True:
-        got += inbox.drain()
-        undelivered = [m for m in sent_valid if not any(g == m for g in got)]
-        if not undelivered or time.monotonic() > deadline:
-            break
-        time.sleep(0.005)
-    assert not undelivered, f"valid {undelivered[0].TYPE} message not delivered"
+
+    def undelivered() -> list:
+        got.extend(inbox.drain())
+        return [m for m in sent_valid if not any(g == m for g in got)]
+
+    wait_for(lambda: not undelivered(), timeout=max(0.0, deadline - time.monotonic()))
+    missing = undelivered()
+    assert not missing, f"valid {missing[0].TYPE} message not delivered"
 
