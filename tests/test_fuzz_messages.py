@@ -281,6 +281,15 @@ def link():
         raw.put(probe, b"warm-up")
         assert time.monotonic() < deadline, "Zenoh loopback did not connect"
         time.sleep(0.02)
+    # Probes sent just before the first one landed are still on their way: let them land, or
+    # the first example counts them as its own.
+    dropped = onboard.stats.snapshot(time.time()).dropped
+    while True:
+        time.sleep(0.1)
+        now = onboard.stats.snapshot(time.time()).dropped
+        if now == dropped:
+            break
+        dropped = now
     yield onboard, inbox, raw
     raw.close()
     onboard.close(session=True)
