@@ -13,7 +13,13 @@ several times slower than the same call repeated (its caches have gone to other
 work); that cold cost, paid by the sender and again by the receiver, is most of the
 latency here, not the wire.
 
+The baseline is the floor under that: the same sessions and endpoint, the same
+payload size and pace, but raw bytes from a Zenoh publisher to a subscriber
+callback in a second process (no message, codec, signature or checks). What the
+project's code adds is the difference.
+
     python bench/bench_transport.py --count 2000 --rate 200
+    python bench/bench_transport.py --raw    # the floor alone
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import struct
 import subprocess
 import sys
 import time
@@ -69,6 +76,63 @@ def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     return summary, np.array(put_cost)
 
 
+RAW_KEY = "bench/raw"
+_STAMP = struct.Struct("<d")
+
+
+def raw_echo(endpoint: str, count: int) -> None:
+    """Child side of the floor: print ready, collect ``count`` stamped payloads (or 30 s),
+    print one JSON line of one-way latency percentiles (ms)."""
+    import threading
+
+    latencies, done = [], threading.Event()
+
+    def on_sample(sample) -> None:
+        arrival = time.time()
+        latencies.append(arrival - _STAMP.unpack_from(sample.payload.to_bytes())[0])
+        if len(latencies) >= count:
+            done.set()
+
+    session = open_session(SessionConfig.onboard(endpoint))
+    sub = session.declare_subscriber(RAW_KEY, on_sample)
+    print(json.dumps({"ready": True}), flush=True)
+    done.wait(30.0)
+    sub.undeclare()
+    session.close()
+    print(json.dumps(_percentiles_ms(np.array(latencies))), flush=True)
+
+
+def _percentiles_ms(latencies_s: np.ndarray) -> dict:
+    ms = latencies_s * 1e3
+    if not ms.size:
+        return {"n": 0}
+    return {"n": int(ms.size), "p50": float(np.percentile(ms, 50)),
+            "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
+
+
+def run_raw(args: argparse.Namespace) -> dict:
+    """The floor: raw stamped bytes, as large as a signed command, at ``args.rate`` Hz to a
+    subscriber in a second process on ``args.port``; returns its latency percentiles (ms)."""
+    endpoint = f"tcp/127.0.0.1:{args.port}"
+    echo = subprocess.Popen([sys.executable, __file__, "--raw-echo", "--port", str(args.port),
+                             "--count", str(args.count)], stdout=subprocess.PIPE, text=True)
+    assert json.loads(echo.stdout.readline())["ready"]
+    session = open_session(SessionConfig.operator(endpoint))
+    pub = session.declare_publisher(RAW_KEY)
+    pad = bytes(len(encode(COMMAND, SECRET.encode())) - _STAMP.size)
+    # Until the subscriber's interest has reached this session, puts go nowhere: give it time.
+    time.sleep(1.0)
+    period, next_t = 1.0 / args.rate, time.monotonic()
+    for _ in range(args.count):
+        pub.put(_STAMP.pack(time.time()) + pad)
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))
+    out, _ = echo.communicate(timeout=40)
+    pub.undeclare()
+    session.close()
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def encode_cost_us(idle_s: float, count: int = 200) -> float:
     """Median us per ``encode`` of a policy command, each after ``idle_s`` of sleep (0: back to back)."""
     secret, cost = SECRET.encode(), []
@@ -87,11 +151,16 @@ def measure(quick: bool = False) -> list:
 
     args = argparse.Namespace(count=500 if quick else 2000, rate=200.0, port=17998)
     summary, cost = run(args)
+    raw = run_raw(args)
     lat = summary.get("latency_ms", {})
     note = f"{lat.get('n', 0)} of {args.count} received at {args.rate:.0f} Hz, two processes"
-    return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", note=note),
-            Metric("command latency p99 operator -> onboard", lat["p99"], "ms", target=1.0),
-            Metric("command latency max operator -> onboard", lat["max"], "ms"),
+    raw_name = "raw Zenoh bytes, same sessions and pace"
+    note += f"; baseline: {raw['n']} of {args.count} raw payloads received"
+    return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", raw["p50"], raw_name,
+                   note=note),
+            Metric("command latency p99 operator -> onboard", lat["p99"], "ms", raw["p99"], raw_name,
+                   target=1.0),
+            Metric("command latency max operator -> onboard", lat["max"], "ms", raw["max"], raw_name),
             Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us"),
             Metric("command encode cost p50 after a 5 ms idle", encode_cost_us(0.005), "us",
                    baseline=encode_cost_us(0.0), baseline_name="back to back",
@@ -103,7 +172,16 @@ def main() -> None:
     p.add_argument("--count", type=int, default=2000)
     p.add_argument("--rate", type=float, default=200.0, help="commands per second")
     p.add_argument("--port", type=int, default=17999)
+    p.add_argument("--raw", action="store_true", help="measure only the raw-Zenoh floor")
+    p.add_argument("--raw-echo", action="store_true", help=argparse.SUPPRESS)  # the floor's child
     args = p.parse_args()
+    if args.raw_echo:
+        return raw_echo(f"tcp/127.0.0.1:{args.port}", args.count)
+    raw = run_raw(args)
+    print(f"raw Zenoh floor: p50 {raw['p50']:.3f} ms, p99 {raw['p99']:.3f} ms, "
+          f"max {raw['max']:.3f} ms ({raw['n']} of {args.count} received)")
+    if args.raw:
+        return
     summary, put_cost = run(args)
 
     lat = summary.get("latency_ms", {})

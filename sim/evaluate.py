@@ -17,7 +17,8 @@ commanded in-process the way the operator would:
 - walking: 1 s standing, then 20 s of random WalkCommands over the full ranges (2-5 s each);
   commands sweep towards each new target at the rate training uses (the engine's output
   is blended, never a step);
-- episodic <name>: 1 s standing, the motion, then 1 s standing again;
+- episodic <name>: 1 s standing, the motion, then 3 s standing again (``EPISODIC_TAIL``:
+  the handover to standing is part of the motion's trial);
 - handover (only when asked for with ``--only``; needs standing and walking): 60 s of
   standing and walking by turns, 2-5 s each under random commands as above, so that
   every trial hands a walk over to standing about ten times. Its target is standing's:
@@ -79,6 +80,9 @@ PAPER_MAE = {"standing": 0.035, "walking": 0.123, "excited": 0.029, "happy_dance
              "tantrum": 0.032}
 TARGET_SURVIVAL = {"standing": 0.99, "walking": 0.95, "handover": 0.99}  # episodic: 0.95
 TIMED = {"standing": 60.0, "walking": 21.0, "handover": 60.0}  # trials of a fixed length (s)
+# Standing after an episodic motion (s). With 1 s, 4 of 200 spin trials that fell 1.2-1.5 s
+# after the motion ended counted as completed; in a show such a fall is the motion's.
+EPISODIC_TAIL = 3.0
 # An episodic motion completes only if the torso faces where the motion ends, within this: the
 # joint error cannot see the heading, and a spin stepped on the spot without turning tracks its
 # joints as well as one that turns (docs/training.md, Session 47).
@@ -190,7 +194,7 @@ def run_trial(task: str, seed: int, policies: Path = REPO / "policies", *, secon
             if is_episodic(sw.mode):
                 motion_frame, motion_yaw = sw.path_frame.copy(), float(yaw_of(twin.data.qpos[3:7]))
             if started and sw.mode == "stand" and not finished:
-                finished, duration = True, t + 1.0
+                finished, duration = True, t + EPISODIC_TAIL
                 heading_error = end_heading_error(task, motion_frame, motion_yaw)
             if t > 30.0:  # never started or never ended
                 break

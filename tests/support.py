@@ -7,13 +7,17 @@ import time
 from typing import Callable
 
 
-def wait_for(cond: Callable[[], bool], timeout: float = 10.0) -> bool:
-    """Poll ``cond`` every 10 ms until it holds or ``timeout`` seconds pass; its last value."""
+def wait_for(cond: Callable[[], bool], timeout: float = 10.0, *,
+             step: Callable[[], object] | None = None, interval: float = 0.01) -> bool:
+    """Poll ``cond`` every ``interval`` s until it holds or ``timeout`` seconds pass; its last
+    value. ``step``, when given, runs before each poll (an operator app's tick, say)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
+        if step is not None:
+            step()
         if cond():
             return True
-        time.sleep(0.01)
+        time.sleep(interval)
     return cond()
 
 

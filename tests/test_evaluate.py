@@ -101,6 +101,21 @@ def test_a_handover_trial_walks_and_stands_by_turns_through_the_switcher():
     assert trial.seconds == pytest.approx(12.0, abs=0.03) or not trial.survived
 
 
+def test_an_episodic_trial_watches_the_standing_handover_after_the_motion():
+    """Lead-in, the motion, then EPISODIC_TAIL of standing: a fall soon after the end is the
+    motion's (the preliminary jump, without pushes, survives it)."""
+    from sim.evaluate import EPISODIC_TAIL, REPO
+
+    modes = []
+    trial = run_trial("jump", 0, REPO / "policies" / "preliminary", disturbances=(), track=False,
+                      observe=lambda loop, twin, t: modes.append(loop.switcher.mode))
+    motion_ticks = sum(m == "episodic:jump" for m in modes)
+    after = len(modes) - modes.index("episodic:jump") - motion_ticks
+    assert trial.completed and motion_ticks > 0
+    assert after * 0.02 == pytest.approx(EPISODIC_TAIL, abs=0.05)  # to the tick, give or take two
+    assert set(modes[-after:]) == {"stand"}
+
+
 def test_a_handover_evaluation_needs_standing_and_walking(tmp_path):
     from sim.evaluate import main
 

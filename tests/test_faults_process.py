@@ -28,6 +28,7 @@ from puppet.operator.app import OperatorApp, OperatorConfig
 from puppet.operator.outbox import ROBOT_ON
 from puppet.transport.faults import FAULTS_ENV, FaultModel, FaultSpec, LossySession
 from puppet.transport import Inbox, KeySpace, Link, SessionConfig, StateMsg, open_session
+import support
 from test_policy import make_policy
 
 SECRET = "fault-process-secret-000777"
@@ -45,14 +46,8 @@ cues:
 
 
 def wait_for(cond, timeout=10.0, step=None):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if step is not None:
-            step()
-        if cond():
-            return True
-        time.sleep(0.02)
-    return cond()
+    """support.wait_for at the operator's 50 Hz: ``step`` is an app tick."""
+    return support.wait_for(cond, timeout, step=step, interval=0.02)
 
 
 def child_env(**extra) -> dict:

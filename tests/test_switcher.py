@@ -236,6 +236,25 @@ def test_leaving_a_walk_restarts_the_frame_on_the_feet_and_standing_converges_fr
     assert sw.switches[-1][:2] == ("walk", "stand")
 
 
+def test_leaving_an_episodic_motion_restarts_the_frame_on_the_feet(policies):
+    loop, port = make_loop(policies)
+    sw = loop.switcher
+    drive(loop, port, 1, mode="episodic", motion="wave")
+    assert sw.mode == "episodic:wave"
+    # A motion keeps its start frame to the end; put it where a spin that ended short of its
+    # heading leaves it: 0.3 rad and 5 cm from the feet.
+    sw.path_frame = sw.feet_frame(loop.state) + np.array([0.05, 0.0, 0.3])
+    off = sw.path_frame.copy()
+    while sw.mode == "episodic:wave":
+        drive(loop, port, 1, mode="episodic", motion="wave")
+        if sw.mode == "episodic:wave":
+            np.testing.assert_array_equal(sw.path_frame, off)  # the motion's frame, untouched
+    assert sw.switches[-1][:2] == ("episodic:wave", "stand")
+    feet_now = sw.feet_frame(loop.state)
+    assert abs(sw.path_frame[2] - feet_now[2]) < 0.01  # restarted, then one tick of standing
+    assert np.linalg.norm(sw.path_frame[:2] - feet_now[:2]) < 0.01
+
+
 def test_commands_are_clamped_to_the_trained_ranges(policies):
     loop, port = make_loop(policies)
     drive(loop, port, 2, mode="walk", walk=WalkCommand(vx=5.0, yaw_rate=-9.0, head_yaw=3.0))

@@ -26,12 +26,15 @@ Modes: ``stand`` (perpetual), ``walk`` (periodic), ``episodic:<name>``.
   carries over and sweeps from there; after that a jump in what arrives (the
   engine's head kinematics at a joint limit, a remote client's step) becomes a
   sweep, and a command that already moves no faster passes unchanged.
-* Leaving a walk, the path frame restarts on the feet, where standing and the
-  episodic motions start in training. A walk's frame runs ahead of a robot that
-  lags its command, as far as the projection allows (0.25 m, 0.6 rad), and from
-  there standing fell within 1.5 s of most handovers. Otherwise the frame carries
-  over: standing converges from where it was; an episodic motion keeps the frame
-  it started in.
+* Leaving a walk or an episodic motion, the path frame restarts on the feet,
+  where standing and the episodic motions start in training. A walk's frame runs
+  ahead of a robot that lags its command, as far as the projection allows
+  (0.25 m, 0.6 rad), and from there standing fell within 1.5 s of most
+  handovers. A motion's frame is where the motion should have ended: after
+  spins that ended short of their heading, standing turning back to it fell in
+  4 of 200 trials (1.2-1.5 s after the end), from the feet in none
+  (docs/reliability.md). Otherwise the frame carries over: standing converges
+  from where it was; an episodic motion keeps the frame it started in.
 
 Per 50 Hz tick the loop calls ``update(state)`` (apply switching rules), ``act(state)``
 (observation -> action of the active policy) and, after the low-level steps,
@@ -219,7 +222,7 @@ class Switcher:
     def _switch(self, mode: str, state: RobotState) -> None:
         log.info("policy %s -> %s at phase %.3f", self.mode, mode, self.phase)
         self.switches.append((self.mode, mode, self.phase))
-        if self.mode == "walk":
+        if self.mode == "walk" or is_episodic(self.mode):
             self.path_frame = self.feet_frame(state)
         self.phase = self.walk_start_phase() if mode == "walk" else 0.0
         first = self._takeover_command(mode)
