@@ -14,11 +14,13 @@ state the outgoing *policy* has reached, not from its reference:
   ticks (on average one per STAND_PICK_SECONDS per robot) after ``min_seconds`` of standing,
   in the coordinates of the standing path frame.
 - episodic -> stand: when a motion reaches its end (phase 1), with the episodic policy's
-  end pose, momentum and control, on the motion's path frame (its start frame, which
-  standing carries on from). The recorder runs each episodic policy file from standing
+  end pose, momentum and control, on the feet (the switcher restarts standing's path frame
+  there when a motion ends). The recorder runs each episodic policy file from standing
   starts (a standing bank given with ``--stand-start-bank``, or else the standing reference
   at rest) and keeps the state at the first tick at phase 1 of every motion that got there,
-  in the coordinates of the motion's frame; the bank holds equal shares of the motions.
+  in the coordinates of the feet frame there; the bank holds equal shares of the motions.
+  Its meta says ``"frame": "feet"``; a motion-end bank without it was recorded on the
+  motion's frame, which standing carried on until session 49, and is refused.
 
 All three run in the training environment of the recorded policy (its randomisation,
 commands over their full ranges), without random pushes or, with ``--small-pushes``, under
@@ -28,7 +30,7 @@ from one of the states, placed on its own path frame.
 
     python -m sim.handover_bank policies/preliminary/walking.onnx --small-pushes --out policies/checkpoints/standing/handover_bank.npz
     python -m sim.handover_bank policies/preliminary/standing.onnx --out policies/checkpoints/walking/standing_bank.npz
-    python -m sim.handover_bank policies/preliminary/{excited,happy_dance,jump,tantrum}.onnx --small-pushes \
+    python -m sim.handover_bank policies/preliminary/{excited,happy_dance,jump,tantrum,wave,bow,stomp,spin}.onnx --small-pushes \
         --stand-start-bank policies/checkpoints/walking/standing_bank.npz --out policies/checkpoints/standing/motion_end_bank.npz
 
 The file (numpy .npz) holds the RefState fields, the outgoing policy's two last actions (the
@@ -224,6 +226,9 @@ class HandoverBank:
         from_mode = meta.get("from_mode", "walk")
         if from_mode not in FROM_MODES:
             raise HandoverBankError(path, "meta.from_mode", f"{from_mode!r}; valid: {', '.join(FROM_MODES)}")
+        if from_mode == "episodic" and meta.get("frame") != "feet":
+            raise HandoverBankError(path, "meta.frame", f"{meta.get('frame')!r}: motion ends on the motion's "
+                                    "frame, where standing no longer starts (record the bank again)")
         J = ROBOT.num_joints
         widths = {**_field_widths(), "action_prev1": J, "action_prev2": J, "filter_z1": J, "filter_z2": J,
                   "command": _command_width(from_mode)}
@@ -398,7 +403,7 @@ def record_motion_ends(policy_paths: list[Path | str], states: int = 4096, *, se
             ids = np.nonzero((env.phase >= 1.0) & (before < 1.0))[0][:share - got]
             before = env.phase.copy()
             if ids.size:
-                recording.add(env, ids, env.path_frame[ids])
+                recording.add(env, ids, _feet_frame(env, ids))
                 got += ids.size
             if ticks % 250 == 0:
                 log.info("%s: %.0f s per robot, %d of %d motion ends", policy.metadata.name,
@@ -408,7 +413,8 @@ def record_motion_ends(policy_paths: list[Path | str], states: int = 4096, *, se
             "policy": ", ".join(str(p) for p in policy_paths),
             "motions": [p.metadata.name for p in policies],
             "provenance": {p.metadata.name: p.metadata.provenance for p in policies}, "seed": seed,
-            "num_envs": num_envs, "stand_bank": str(stand_bank or ""), "small_pushes": small_pushes}
+            "num_envs": num_envs, "stand_bank": str(stand_bank or ""), "small_pushes": small_pushes,
+            "frame": "feet"}
     return recording.bank(states, meta)
 
 

@@ -17,7 +17,7 @@ from puppet.policy.policy import Policy
 from puppet.robot import ROBOT
 from sim.envs.env import EnvConfig, PuppetEnv
 from sim.envs.tasks import EpisodicTask, StandTask, WalkTask
-from sim.handover_bank import (HandoverBank, HandoverBankError, from_frame, record, record_motion_ends, recording_env,
+from sim.handover_bank import (HandoverBank, HandoverBankError, _feet_frame, from_frame, record, record_motion_ends, recording_env,
                                to_frame)
 from sim.reference.state import RefState
 from tests.test_env import train_then_resume
@@ -251,7 +251,7 @@ def test_a_motion_end_is_the_state_after_the_tick_that_takes_the_phase_to_1(stan
         (obs, _), _, _, _, _ = env.step(np.clip(a, -policy.action_clip, policy.action_clip))
         for i in np.nonzero(env.episode_length == ticks)[0]:
             world = RefState(*(x[[i]] for x in env.torso()), env.q[[i]], env.qdot[[i]], env.foot_contact()[[i]])
-            ends.append((to_frame(world, env.path_frame[[i]]), env.action_prev1[i].copy()))
+            ends.append((to_frame(world, _feet_frame(env, np.array([i]))), env.action_prev1[i].copy()))
     env.close()
     for row, (state, action) in enumerate(ends[:n]):
         np.testing.assert_allclose(bank.states.q[row], state.q[0], atol=1e-5)
@@ -305,6 +305,16 @@ def _broken(bank_file, tmp_path, **change):
     path = tmp_path / "broken.npz"
     np.savez(path, **arrays)
     return path
+
+
+def test_a_motion_end_bank_on_the_motions_frame_is_refused(motion_end_bank_file, tmp_path):
+    """Before session 49 motion ends were stored on the motion's frame; standing now starts on
+    the feet, so such a bank would train it for a handover the switcher no longer makes."""
+    meta = HandoverBank.load(motion_end_bank_file).meta
+    assert meta["frame"] == "feet"
+    old = {k: v for k, v in meta.items() if k != "frame"}
+    with pytest.raises(HandoverBankError, match=r"broken.npz: meta.frame: None: motion ends on the"):
+        HandoverBank.load(_broken(motion_end_bank_file, tmp_path, meta=np.array(json.dumps(old))))
 
 
 def test_a_bank_that_cannot_be_used_is_refused_with_file_field_and_reason(bank_file, tmp_path):
