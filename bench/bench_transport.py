@@ -30,6 +30,7 @@ import os
 import struct
 import subprocess
 import sys
+import threading
 import time
 
 import numpy as np
@@ -37,6 +38,7 @@ import numpy as np
 from puppet.control.commands import StandCommand, WalkCommand
 from puppet.transport import Inbox, KeySpace, Link, PolicyMsg, SessionConfig, open_session
 from puppet.transport.codec import encode
+from puppet.transport.echo import latency_ms
 
 COMMAND = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, yaw_rate=0.2))
 SECRET = "bench-transport-secret-0000"
@@ -83,8 +85,6 @@ _STAMP = struct.Struct("<d")
 def raw_echo(endpoint: str, count: int) -> None:
     """Child side of the floor: print ready, collect ``count`` stamped payloads (or 30 s),
     print one JSON line of one-way latency percentiles (ms)."""
-    import threading
-
     latencies, done = [], threading.Event()
 
     def on_sample(sample) -> None:
@@ -99,15 +99,7 @@ def raw_echo(endpoint: str, count: int) -> None:
     done.wait(30.0)
     sub.undeclare()
     session.close()
-    print(json.dumps(_percentiles_ms(np.array(latencies))), flush=True)
-
-
-def _percentiles_ms(latencies_s: np.ndarray) -> dict:
-    ms = latencies_s * 1e3
-    if not ms.size:
-        return {"n": 0}
-    return {"n": int(ms.size), "p50": float(np.percentile(ms, 50)),
-            "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
+    print(json.dumps(latency_ms(latencies)), flush=True)
 
 
 def run_raw(args: argparse.Namespace) -> dict:
@@ -156,11 +148,11 @@ def measure(quick: bool = False) -> list:
     note = f"{lat.get('n', 0)} of {args.count} received at {args.rate:.0f} Hz, two processes"
     raw_name = "raw Zenoh bytes, same sessions and pace"
     note += f"; baseline: {raw['n']} of {args.count} raw payloads received"
-    return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", raw["p50"], raw_name,
+    return [Metric("command latency p50 operator -> onboard", lat["p50"], "ms", raw.get("p50"), raw_name,
                    note=note),
-            Metric("command latency p99 operator -> onboard", lat["p99"], "ms", raw["p99"], raw_name,
+            Metric("command latency p99 operator -> onboard", lat["p99"], "ms", raw.get("p99"), raw_name,
                    target=1.0),
-            Metric("command latency max operator -> onboard", lat["max"], "ms", raw["max"], raw_name),
+            Metric("command latency max operator -> onboard", lat["max"], "ms", raw.get("max"), raw_name),
             Metric("operator put() cost p50", float(np.percentile(cost, 50)) * 1e6, "us"),
             Metric("command encode cost p50 after a 5 ms idle", encode_cost_us(0.005), "us",
                    baseline=encode_cost_us(0.0), baseline_name="back to back",
@@ -178,8 +170,9 @@ def main() -> None:
     if args.raw_echo:
         return raw_echo(f"tcp/127.0.0.1:{args.port}", args.count)
     raw = run_raw(args)
-    print(f"raw Zenoh floor: p50 {raw['p50']:.3f} ms, p99 {raw['p99']:.3f} ms, "
-          f"max {raw['max']:.3f} ms ({raw['n']} of {args.count} received)")
+    nan = float("nan")
+    print(f"raw Zenoh floor: p50 {raw.get('p50', nan):.3f} ms, p99 {raw.get('p99', nan):.3f} ms, "
+          f"max {raw.get('max', nan):.3f} ms ({raw['n']} of {args.count} received)")
     if args.raw:
         return
     summary, put_cost = run(args)

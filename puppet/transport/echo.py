@@ -58,13 +58,20 @@ def state_message(mode: str, link: dict) -> StateMsg:
                     motor_temp=(25.0,) * ROBOT.num_joints, battery_v=25.2, link=link)
 
 
+def latency_ms(latencies_s) -> dict:
+    """Count, p50, p99 and max (ms) of one-way latencies in seconds; just the count when none."""
+    ms = np.asarray(latencies_s, dtype=float) * 1e3
+    if not ms.size:
+        return {"n": 0}
+    return {"n": int(ms.size), "p50": float(np.percentile(ms, 50)),
+            "p99": float(np.percentile(ms, 99)), "max": float(ms.max())}
+
+
 def summary(state: EchoState, link: Link) -> dict:
-    lat = np.array(state.latencies_s) * 1e3
     snap = link.stats.snapshot(time.time())
     out = {"counts": state.counts, "drops": snap.drops, "flags": snap.flags, "mode": state.mode}
-    if lat.size:
-        out["latency_ms"] = {"n": int(lat.size), "p50": float(np.percentile(lat, 50)),
-                             "p99": float(np.percentile(lat, 99)), "max": float(lat.max())}
+    if state.latencies_s:
+        out["latency_ms"] = latency_ms(state.latencies_s)
     return out
 
 
