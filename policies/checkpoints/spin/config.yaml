@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 10.0
+budget_minutes: 100.0
 save_every: 10
 curriculum_iterations: 100
 command_scale_start: 0.1
