@@ -153,7 +153,7 @@ class ControlHistory:
 class HandoverBank:
     """N handover states in the coordinates of the frame the incoming policy takes over on
     (walk -> stand: the feet frame at the handover; stand -> walk: standing's path frame;
-    episodic -> stand: the motion's path frame)."""
+    episodic -> stand: the feet frame at the motion's end)."""
 
     states: RefState
     history: ControlHistory  # the outgoing policy's last actions and the low-level filter's state

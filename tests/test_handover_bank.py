@@ -213,7 +213,7 @@ def test_stand_starts_from_a_bank_begin_an_episodic_motion_at_its_start_from_sta
     plain.close()
 
 
-def test_motion_end_states_are_each_motions_end_pose_on_its_frame_in_equal_shares(motion_end_bank_file):
+def test_motion_end_states_are_each_motions_end_pose_on_the_feet_in_equal_shares(motion_end_bank_file):
     from sim.reference.episodic import EpisodicMotion
 
     bank = HandoverBank.load(motion_end_bank_file)
@@ -222,10 +222,10 @@ def test_motion_end_states_are_each_motions_end_pose_on_its_frame_in_equal_share
     for k, name in enumerate(bank.meta["motions"]):
         share = bank.states.take(slice(24 * k, 24 * (k + 1)))
         end = EpisodicMotion.load(name).evaluate(np.zeros((1, 3)), np.ones(1))
-        # The pose at the motion's end, on its frame (which tick: the test below).
+        # The pose at the motion's end (which tick: the test below), the torso over the feet.
         end_error = np.abs(share.q - end.q).mean(axis=1)
         assert np.all(end_error < 0.15), (name, end_error.max())
-        assert np.all(np.linalg.norm(share.torso_pos[:, :2] - end.torso_pos[:, :2], axis=1) < 0.15)
+        assert np.all(np.linalg.norm(share.torso_pos[:, :2], axis=1) < 0.15)
     # The episodic policies' own control: their last actions, not a held pose.
     held = target_to_action(np.clip(bank.states.q, ROBOT.lower, ROBOT.upper))
     assert np.abs(bank.history.actions[:, 0] - held).mean() > 1e-3

@@ -119,8 +119,8 @@ class StandTask(Task):
 
     With probability ``episodic_start_probability`` an episode starts instead from an
     ``episodic_bank`` state: where an episodic motion ended (phase 1) and the switcher hands
-    standing over, with the motion's end pose, momentum and control history, on the motion's
-    path frame. Standing then takes the episode's command as drawn, as the switcher gives it
+    standing over, with the motion's end pose, momentum and control history, on the feet
+    frame there. Standing then takes the episode's command as drawn, as the switcher gives it
     the command of the moment.
     """
 
