@@ -8,7 +8,7 @@ hidden:
 learning_rate: 0.001
 init_std: 0.1
 iterations: 100000
-budget_minutes: 125.0
+budget_minutes: 34.0
 save_every: 10
 curriculum_iterations: 100
 command_scale_start: 0.1
@@ -31,3 +31,4 @@ stand_start_probability: 0.5
 stand_start_bank: policies/checkpoints/walking/standing_bank.npz
 episodic_start_probability: 0.0
 episodic_start_bank: ''
+max_heading_error: 0.0
