@@ -44,6 +44,16 @@ COMMAND = PolicyMsg(mode="walk", stand=StandCommand(), walk=WalkCommand(vx=0.3, 
 SECRET = "bench-transport-secret-0000"
 
 
+def paced(count: int, rate: float):
+    """Yield ``count`` times at ``rate`` Hz on a fixed schedule (a late send does not shift
+    the ones after it), as a 200 Hz operator sends."""
+    period, next_t = 1.0 / rate, time.monotonic()
+    for i in range(count):
+        yield i
+        next_t += period
+        time.sleep(max(0.0, next_t - time.monotonic()))
+
+
 def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     """Send ``args.count`` commands at ``args.rate`` Hz to an echo process on ``args.port``;
     return the echo's summary and the operator-side put() costs (s)."""
@@ -63,13 +73,10 @@ def run(args: argparse.Namespace) -> tuple[dict, np.ndarray]:
     time.sleep(0.2)
 
     put_cost = []
-    period, next_t = 1.0 / args.rate, time.monotonic()
-    for _ in range(args.count):
+    for _ in paced(args.count, args.rate):
         t0 = time.perf_counter()
         link.put(COMMAND)
         put_cost.append(time.perf_counter() - t0)
-        next_t += period
-        time.sleep(max(0.0, next_t - time.monotonic()))
     time.sleep(0.5)
     echo.terminate()
     out, _ = echo.communicate(timeout=10)
@@ -114,11 +121,8 @@ def run_raw(args: argparse.Namespace) -> dict:
     pad = bytes(len(encode(COMMAND, SECRET.encode())) - _STAMP.size)
     # Until the subscriber's interest has reached this session, puts go nowhere: give it time.
     time.sleep(1.0)
-    period, next_t = 1.0 / args.rate, time.monotonic()
-    for _ in range(args.count):
+    for _ in paced(args.count, args.rate):
         pub.put(_STAMP.pack(time.time()) + pad)
-        next_t += period
-        time.sleep(max(0.0, next_t - time.monotonic()))
     out, _ = echo.communicate(timeout=40)
     pub.undeclare()
     session.close()
